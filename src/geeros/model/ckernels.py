@@ -1,0 +1,89 @@
+"""Compile and load the generated C kernels (``_kernels.c``) with ctypes.
+
+Why C: one closed-loop run steps the plant 40 000 times (RK4 at 1 kHz for 10 s); through
+NumPy each derivative costs tens of microseconds of per-call overhead, while the same
+generated expressions in C cost well under a microsecond (``benchmarks/`` measures it).
+The C source is generated from the same SymPy expressions as the NumPy kernels and
+``tests/test_kernels.py`` checks both against each other at random states.
+
+The shared library is built on first use with the system C compiler (``$CC`` or ``cc``)
+into ``$GEEROS_CACHE_DIR`` (default ``~/.cache/geeros``), named by the hash of the source,
+so a regenerated kernel is rebuilt. ``-ffp-contract=off`` keeps IEEE semantics (no fused
+multiply-add) so results do not depend on the machine's FMA support.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+SOURCE = Path(__file__).with_name("_kernels.c")
+CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
+
+
+def cache_dir() -> Path:
+    """Where compiled kernels are kept."""
+    env = os.environ.get("GEEROS_CACHE_DIR")
+    return Path(env) if env else Path.home() / ".cache" / "geeros"
+
+
+def _build(source: Path, target: Path) -> None:
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        raise OSError("no C compiler found (set $CC)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
+    os.close(fd)
+    try:
+        subprocess.run([cc, *CFLAGS, "-o", tmp, str(source), "-lm"], check=True,
+                       capture_output=True, text=True)  # fmt: skip
+        os.replace(tmp, target)  # atomic: concurrent builders never see a partial file
+    except subprocess.CalledProcessError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise OSError(f"C compiler failed: {exc.stderr.strip()[:500]}") from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+_dptr = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+_RK4_ARGTYPES = [ctypes.c_long, ctypes.c_long, ctypes.c_double, _dptr, _dptr, ctypes.c_long,
+                 _dptr, ctypes.c_long, _dptr, ctypes.c_long]  # fmt: skip
+
+
+@cache
+def load() -> ctypes.CDLL | None:
+    """The compiled kernel library, or ``None`` (with a warning) if it cannot be built."""
+    text = SOURCE.read_bytes()
+    digest = hashlib.sha256(text + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    target = cache_dir() / f"geeros-kernels-{digest}.so"
+    try:
+        if not target.exists():
+            _build(SOURCE, target)
+        lib = ctypes.CDLL(str(target))
+    except OSError as exc:
+        warnings.warn(f"C kernels unavailable, using NumPy (slower): {exc}", stacklevel=2)
+        return None
+    for name in ("geeros_rigid_rk4", "geeros_inductance_rk4"):
+        fn = getattr(lib, name)
+        fn.argtypes = _RK4_ARGTYPES
+        fn.restype = None
+    for name in ("geeros_rigid_rhs", "geeros_inductance_rhs"):
+        fn = getattr(lib, name)
+        fn.argtypes = [_dptr, _dptr, _dptr, _dptr, _dptr]
+        fn.restype = None
+    return lib
+
+
+def available() -> bool:
+    """Whether the C kernels could be built and loaded."""
+    return load() is not None

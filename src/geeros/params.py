@@ -1,0 +1,312 @@
+"""Physical parameters of the Geeros robot (eq. 56 of the seed), their units, ranges and presets.
+
+The seed's parameter list (eq. 56) is kept, with one change: the motor constant ``K`` is
+split into the torque constant ``K_t`` (N m/A, used in eqs. 26-28) and the back-EMF
+constant ``K_b`` (V s/rad, used in eqs. 29-30), because datasheets give two figures.
+Setting ``K`` sets both.
+
+Presets (provenance in ``../shared/reference/geeros-robot.md``):
+
+========== ===================================================================
+``document`` The equations document, eq. 56 (the default).
+``program``  As ``document`` but ``W = 0.14`` m, the track used in ``Geeros.py``.
+``manual``   As ``document`` but the manual's motor data ``R_m = 2.5`` ohm,
+             ``d = 0.005`` N m s/rad, and ``W = 0.14`` m.
+========== ===================================================================
+
+Examples
+--------
+>>> p = preset("document")
+>>> p.W, p.K_t, p.K_b
+(0.17, 0.01, 0.01)
+>>> p.with_overrides({"K": 0.02}).K_b
+0.02
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from geeros.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """Description of one physical parameter: symbol, unit, meaning and allowed range."""
+
+    name: str
+    unit: str
+    meaning_en: str
+    meaning_fr: str
+    low: float
+    high: float
+    low_inclusive: bool
+
+    def check(self, value: Any) -> float:
+        """Return ``value`` as a float, or raise :class:`ParameterError` naming the range."""
+        if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+            raise ParameterError(
+                f"parameter {self.name} must be a number, got {value!r} ({type(value).__name__})"
+            )
+        v = float(value)
+        ok = math.isfinite(v) and v <= self.high and (v >= self.low if self.low_inclusive else v > self.low)
+        if not ok:
+            raise ParameterError(
+                f"parameter {self.name} = {value!r} is outside its allowed range {self.range_text()}"
+                f" ({self.meaning_en}, {self.unit})"
+            )
+        return v
+
+    def range_text(self) -> str:
+        """The allowed range in interval notation, e.g. ``(0, 10]``."""
+        left = "[" if self.low_inclusive else "("
+        return f"{left}{self.low:g}, {self.high:g}]"
+
+
+# Allowed ranges: wide enough for any robot of this kind built on a table, narrow enough to
+# catch unit mistakes (a radius in mm, a mass in g). Zero is allowed where the lossless
+# model needs it (K_t, K_b, d, f_w) and for g (a model on its side, for energy checks).
+_SPECS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("J_W", "kg m^2", "inertia of one wheel about its axle",
+                  "inertie d'une roue autour de son axe", 0.0, 1e-2, False),
+    ParameterSpec("J_m", "kg m^2", "inertia of one motor rotor about its axis",
+                  "inertie du rotor d'un moteur", 0.0, 1e-3, False),
+    ParameterSpec("K_t", "N m/A", "motor torque constant",
+                  "constante de couple d'un moteur", 0.0, 1.0, True),
+    ParameterSpec("K_b", "V s/rad", "motor back-EMF constant",
+                  "constante de force contre-électromotrice", 0.0, 1.0, True),
+    ParameterSpec("L", "H", "motor inductance", "inductance du moteur", 0.0, 1.0, False),
+    ParameterSpec("M", "kg", "mass of the body (without wheels)", "masse du corps", 0.0, 50.0, False),
+    ParameterSpec("R", "m", "wheel radius", "rayon d'une roue", 0.0, 0.5, False),
+    ParameterSpec("R_m", "ohm", "motor winding resistance", "résistance interne d'un moteur",
+                  0.0, 100.0, False),
+    ParameterSpec("W", "m", "distance between the wheels", "distance entre les roues", 0.0, 2.0, False),
+    ParameterSpec("a", "m", "body height (centre of gravity at a/2 above the axle)",
+                  "hauteur (centre de gravité à a/2 de l'axe)", 0.0, 2.0, False),
+    ParameterSpec("d", "N m s/rad", "motor viscous friction (wheel side)",
+                  "coefficient de frottement d'un moteur", 0.0, 1.0, True),
+    ParameterSpec("f_w", "N m s/rad", "wheel-ground viscous friction",
+                  "coefficient de frottement d'une roue sur le sol", 0.0, 1.0, True),
+    ParameterSpec("g", "m/s^2", "gravitational acceleration", "accélération de la pesanteur",
+                  0.0, 30.0, True),
+    ParameterSpec("m", "kg", "mass of one wheel", "masse d'une roue", 0.0, 10.0, False),
+    ParameterSpec("n", "1", "gear ratio", "rapport de réduction", 1.0, 1000.0, True),
+    ParameterSpec("J_psi", "kg m^2", "body inertia about the vertical axis through the axle centre",
+                  "inertie autour de l'axe vertical", 0.0, 1.0, False),
+    ParameterSpec("J_theta", "kg m^2", "body inertia about the motor axis, at the centre of gravity",
+                  "inertie autour de l'axe des moteurs", 0.0, 1.0, False),
+)
+
+PARAMETER_SPECS: dict[str, ParameterSpec] = {s.name: s for s in _SPECS}
+#: Parameter names in the order of :meth:`ParameterSet.as_array` and of the kernels.
+PARAMETER_NAMES: tuple[str, ...] = tuple(s.name for s in _SPECS)
+#: Alias accepted on input: the seed's single motor constant sets both K_t and K_b.
+ALIASES: dict[str, tuple[str, ...]] = {"K": ("K_t", "K_b")}
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """A validated set of the robot's physical parameters (SI units, eq. 56).
+
+    Build one with :func:`preset`, :meth:`from_mapping` or :func:`load_toml`; the
+    constructor validates every value. ``name`` records the provenance.
+    """
+
+    J_W: float
+    J_m: float
+    K_t: float
+    K_b: float
+    L: float
+    M: float
+    R: float
+    R_m: float
+    W: float
+    a: float
+    d: float
+    f_w: float
+    g: float
+    m: float
+    n: float
+    J_psi: float
+    J_theta: float
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        for spec in _SPECS:
+            object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
+        # A wheel's inertia cannot exceed that of a thin ring of the same mass and radius.
+        if self.J_W > self.m * self.R**2 * (1 + 1e-9):
+            raise ParameterError(
+                f"parameter J_W = {self.J_W!r} exceeds m R^2 = {self.m * self.R**2:.3g} kg m^2, "
+                "the inertia of a thin ring of the wheel's mass and radius: physically impossible"
+            )
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any], name: str = "custom") -> ParameterSet:
+        """Build from a complete mapping of names to values (``K`` may stand for both).
+
+        Raises
+        ------
+        ParameterError
+            If a parameter is missing or unknown, or a value is invalid.
+        """
+        flat = _expand_aliases(values)
+        missing = [p for p in PARAMETER_NAMES if p not in flat]
+        if missing:
+            raise ParameterError(f"missing parameter(s): {', '.join(missing)}")
+        return cls(**flat, name=name)
+
+    def with_overrides(self, overrides: Mapping[str, Any], name: str | None = None) -> ParameterSet:
+        """A copy with some values replaced (``K`` sets both ``K_t`` and ``K_b``)."""
+        if not overrides:
+            return self
+        values = self.to_dict()
+        values.update(_expand_aliases(overrides))
+        return ParameterSet.from_mapping(values, name or f"{self.name}+overrides")
+
+    def to_dict(self) -> dict[str, float]:
+        """Values by name, in :data:`PARAMETER_NAMES` order (no ``name`` key)."""
+        d = asdict(self)
+        return {p: d[p] for p in PARAMETER_NAMES}
+
+    def as_array(self) -> np.ndarray:
+        """Values as a float64 vector in :data:`PARAMETER_NAMES` order (kernel input)."""
+        return np.array([getattr(self, p) for p in PARAMETER_NAMES], dtype=np.float64)
+
+    @property
+    def K(self) -> float:
+        """The seed's single motor constant; defined only when ``K_t == K_b``."""
+        if self.K_t != self.K_b:
+            raise ParameterError(f"K is ambiguous: K_t = {self.K_t} differs from K_b = {self.K_b}")
+        return self.K_t
+
+
+def _expand_aliases(values: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        if key in ALIASES:
+            for target in ALIASES[key]:
+                out[target] = value
+        elif key in PARAMETER_SPECS:
+            out[key] = value
+        else:
+            known = ", ".join((*PARAMETER_NAMES, *ALIASES))
+            raise ParameterError(f"unknown parameter {key!r}; known parameters: {known}")
+    # An explicit K_t or K_b given together with K wins over the alias.
+    for key, value in values.items():
+        if key in PARAMETER_SPECS:
+            out[key] = value
+    return out
+
+
+_DOCUMENT = {
+    "J_W": 0.000024, "J_m": 0.000003, "K": 0.01, "L": 0.003, "M": 0.9, "R": 0.045,
+    "R_m": 3.0, "W": 0.17, "a": 0.1, "d": 0.0025, "f_w": 0.0, "g": 9.81, "m": 0.024,
+    "n": 34.0, "J_psi": 0.0004, "J_theta": 0.002,
+}  # fmt: skip
+
+#: Named presets: (values, provenance).
+PRESETS: dict[str, tuple[dict[str, float], str]] = {
+    "document": (_DOCUMENT, "Equations du robot Geeros, eq. 56"),
+    "program": ({**_DOCUMENT, "W": 0.14}, "eq. 56 with W = 0.14 m, as in the program Geeros.py v3.1"),
+    "manual": (
+        {**_DOCUMENT, "R_m": 2.5, "d": 0.005, "W": 0.14},
+        "eq. 56 with the manual v2.5 motor data R_m = 2.5 ohm, d = 0.005 N m s/rad, and W = 0.14 m",
+    ),
+}
+DEFAULT_PRESET = "document"
+
+
+def preset(name: str = DEFAULT_PRESET) -> ParameterSet:
+    """The named parameter preset (``document``, ``program`` or ``manual``).
+
+    Raises
+    ------
+    ParameterError
+        If the name is not a preset.
+    """
+    if name not in PRESETS:
+        raise ParameterError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
+    return ParameterSet.from_mapping(PRESETS[name][0], name=name)
+
+
+def parse_overrides(items: Iterable[str]) -> dict[str, float]:
+    """Parse ``NAME=VALUE`` strings (the CLI's ``--set``) into a mapping.
+
+    >>> parse_overrides(["W=0.14", "K=0.02"])
+    {'W': 0.14, 'K': 0.02}
+    """
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f"--set expects NAME=VALUE, got {item!r}")
+        if name not in PARAMETER_SPECS and name not in ALIASES:
+            _expand_aliases({name: 0.0})  # raises with the list of known names
+        try:
+            out[name] = float(text)
+        except ValueError:
+            raise ParameterError(f"parameter {name}: {text!r} is not a number") from None
+    return out
+
+
+def resolve(preset_name: str = DEFAULT_PRESET, overrides: Iterable[str] = (),
+            file: str | os.PathLike[str] | None = None) -> ParameterSet:  # fmt: skip
+    """Parameters from a TOML file or a preset, then ``--set`` overrides (the CLI's path)."""
+    base = load_toml(file) if file is not None else preset(preset_name)
+    return base.with_overrides(parse_overrides(overrides))
+
+
+def load_toml(path: str | os.PathLike[str]) -> ParameterSet:
+    """Load a parameter set from TOML.
+
+    The file holds either all parameters at top level, or ``preset = "name"`` plus any
+    subset to override, optionally inside a ``[params]`` table.
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(f"parameter file {str(p)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"parameter file {str(p)!r} is not valid TOML: {exc}") from None
+    return from_table(data.get("params", data), source=str(p))
+
+
+def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:
+    """Build from a mapping that may name a ``preset`` and override some values."""
+    table = dict(table)
+    base_name = table.pop("preset", None)
+    table.pop("name", None)
+    if base_name is not None:
+        if not isinstance(base_name, str):
+            raise ParameterError(f"{source}: preset must be a string, got {base_name!r}")
+        return preset(base_name).with_overrides(table, name=f"{base_name}+{source}")
+    return ParameterSet.from_mapping(table, name=source)
+
+
+def save_toml(params: ParameterSet, path: str | os.PathLike[str]) -> None:
+    """Write all parameters to TOML atomically (no half-written file on failure)."""
+    import tomli_w
+
+    p = Path(path)
+    body = tomli_w.dumps({"params": params.to_dict()})
+    header = f"# geeros parameter set {params.name!r} (SI units, eq. 56; K split into K_t, K_b)\n"
+    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(header + body)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
