@@ -138,8 +138,10 @@ export class LivePlots {
     for (const { spec, plot, titleEl, box } of this.plots) {
       titleEl.textContent = tr(spec.title);
       // uPlot has no API to relabel a series: update the legend cells directly.
-      const labels = box.querySelectorAll<HTMLElement>('.u-legend .u-series .u-label');
-      const names = [tr('plot.time'), ...spec.series.map((s) => tr(s.label))];
+      // The x series has a legend row only when the legend is live.
+      const labels = [...box.querySelectorAll<HTMLElement>('.u-legend .u-series .u-label')];
+      const names = spec.series.map((s) => tr(s.label));
+      if (labels.length > names.length) names.unshift(tr('plot.time'));
       labels.forEach((el, i) => {
         const name = names[i];
         if (name !== undefined) el.textContent = name;

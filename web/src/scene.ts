@@ -27,7 +27,7 @@ export class RobotScene {
   private readonly pathLine: THREE.Line;
   private readonly pathPositions: Float32Array;
   private readonly target = new THREE.Vector3();
-  private azimuth = -2.3; // rad, camera bearing around the robot (three.js Y axis)
+  private azimuth = 1.95; // rad, camera bearing around the robot: behind and to its right, so tilt shows side-on
   private elevation = 0.42; // rad above the horizon
   private distance = 1.25; // m
   private readonly resizeObserver: ResizeObserver;
@@ -54,11 +54,14 @@ export class RobotScene {
     // Floor and grid; the grid jumps by whole cells to follow the robot, so it looks endless.
     const floor = new THREE.Mesh(
       new THREE.PlaneGeometry(60, 60),
-      new THREE.MeshLambertMaterial({ color: 0xf7f9fb }),
+        new THREE.MeshLambertMaterial({ color: 0xf7f9fb, depthWrite: false }),
     );
+    // Drawn first and without depth: nothing is below the floor, and the grid and the path
+    // just above it must not z-fight with it (software WebGL may have a 16-bit depth buffer).
+    floor.renderOrder = -1;
     floor.rotation.x = -Math.PI / 2;
     this.scene.add(floor);
-    this.grid = new THREE.GridHelper(GRID_SIZE, GRID_SIZE / GRID_CELL, 0x7b8ca3, 0xc3cedb);
+    this.grid = new THREE.GridHelper(GRID_SIZE, GRID_SIZE / GRID_CELL, 0x8796ab, 0xc9d3de);
     this.grid.position.y = 0.0005;
     this.scene.add(this.grid);
     this.scene.add(makeAxes());

@@ -1,0 +1,85 @@
+"""The ``geeros`` command line: a thin layer, each command calls one library function.
+
+Commands live in sibling modules (``model_cmd``, ``simulate_cmd``, ...), each with a
+``register(subparsers)`` that adds its parser and sets ``func`` to a handler taking the
+parsed arguments and returning an exit code. Exit codes: 0 success, 1 a failed run,
+2 bad usage or input (:class:`geeros.errors.GeerosInputError`), never a traceback for
+user mistakes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from geeros import __version__
+from geeros.errors import GeerosInputError
+from geeros.i18n import set_language, tr
+
+#: Command modules, in the order their commands appear in ``--help``.
+COMMAND_MODULES = ("model_cmd", "linearize_cmd", "design_cmd", "simulate_cmd", "serve_cmd")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors reported in the user's language, exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"{self.prog}: {tr('error', 'erreur')}: {message}\n")
+        raise SystemExit(2)
+
+
+def _pre_scan_language(argv: Sequence[str]) -> None:
+    for k, arg in enumerate(argv):
+        if arg == "--lang" and k + 1 < len(argv):
+            set_language(argv[k + 1] if argv[k + 1] in ("en", "fr") else None)
+        elif arg.startswith("--lang="):
+            value = arg.split("=", 1)[1]
+            set_language(value if value in ("en", "fr") else None)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full parser (help text in the current language)."""
+    parser = _Parser(
+        prog="geeros",
+        description=tr(
+            "Digital twin and control-design toolkit of the Geeros self-balancing robot.",
+            "Jumeau numérique et outils de commande du robot gyropode Geeros.",
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"geeros {__version__}")
+    parser.add_argument("--lang", choices=("en", "fr"),
+                        help=tr("language of messages and reports", "langue des messages et rapports"))  # fmt: skip
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"geeros.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"geeros.cli.{name}":
+                continue  # command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    _pre_scan_language(args_list)
+    parser = build_parser()
+    try:
+        args = parser.parse_args(args_list)
+        if getattr(args, "lang", None):
+            set_language(args.lang)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return int(args.func(args))
+    except GeerosInputError as exc:
+        sys.stderr.write(f"geeros: {tr('error', 'erreur')}: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write(tr("interrupted\n", "interrompu\n"))
+        return 130

@@ -1,0 +1,1 @@
+"""Closed-loop simulation: plant, actuators, sensors, estimator, controller; single and batch."""
