@@ -85,7 +85,9 @@ async function run(opts, summary, cleanup) {
   });
   page.on('pageerror', (err) => consoleErrors.push(String(err)));
 
-  await page.goto(opts.url, { waitUntil: 'load', timeout: 15000 });
+  await page.goto(opts.url, { waitUntil: 'load', timeout: 15000 }).catch((err) => {
+    throw new CheckFailed(`cannot open ${opts.url}: ${String(err.message).split('\n')[0]}`);
+  });
   await page
     .waitForFunction(() => window.__geeros?.connected === true && window.__geeros.state !== null, null, {
       timeout: 15000,

@@ -8,6 +8,9 @@ import 'uplot/dist/uPlot.min.css';
 import type { StringKey } from './i18n';
 import type { PlotHistory, SeriesName } from './state';
 
+/** Height of each plot area, px (four of them fill the side panel at 900 px). */
+const PLOT_HEIGHT = 145;
+
 export interface PlotSpec {
   id: string;
   title: StringKey;
@@ -91,7 +94,7 @@ export class LivePlots {
   private options(spec: PlotSpec, tr: (key: StringKey) => string, width: number): uPlot.Options {
     return {
       width: Math.max(200, width),
-      height: 120,
+      height: PLOT_HEIGHT,
       pxAlign: false,
       cursor: { drag: { x: false, y: false } },
       legend: { show: true, live: false },
@@ -154,7 +157,7 @@ export class LivePlots {
   private resize(): void {
     for (const { plot, box } of this.plots) {
       const width = Math.max(200, box.clientWidth);
-      if (Math.abs(width - plot.width) > 1) plot.setSize({ width, height: 120 });
+      if (Math.abs(width - plot.width) > 1) plot.setSize({ width, height: PLOT_HEIGHT });
     }
   }
 }

@@ -23,7 +23,7 @@ export class RobotScene {
   private readonly body = new THREE.Group();
   private readonly rightWheel = new THREE.Group();
   private readonly leftWheel = new THREE.Group();
-  private readonly grid: THREE.GridHelper;
+  private readonly grid: THREE.Group;
   private readonly pathLine: THREE.Line;
   private readonly pathPositions: Float32Array;
   private readonly target = new THREE.Vector3();
@@ -61,8 +61,8 @@ export class RobotScene {
     floor.renderOrder = -1;
     floor.rotation.x = -Math.PI / 2;
     this.scene.add(floor);
-    this.grid = new THREE.GridHelper(GRID_SIZE, GRID_SIZE / GRID_CELL, 0x8796ab, 0xc9d3de);
-    this.grid.position.y = 0.0005;
+    this.grid = makeGrid();
+    this.grid.position.y = 0.001;
     this.scene.add(this.grid);
     this.scene.add(makeAxes());
 
@@ -208,6 +208,37 @@ export class RobotScene {
     this.resizeObserver.disconnect();
     this.renderer.dispose();
   }
+}
+
+/**
+ * Floor grid of GRID_CELL squares, every metre darker. Built from cell-long segments
+ * rather than full-length lines: some software WebGL rasterisers drop a long line whose
+ * far end lies behind the camera.
+ */
+function makeGrid(): THREE.Group {
+  const half = GRID_SIZE / 2;
+  const n = Math.round(GRID_SIZE / GRID_CELL);
+  const minor: number[] = [];
+  const major: number[] = [];
+  for (let i = 0; i <= n; i += 1) {
+    const u = -half + i * GRID_CELL;
+    const target = Math.abs(u - Math.round(u)) < 1e-9 ? major : minor;
+    for (let j = 0; j < n; j += 1) {
+      const a = -half + j * GRID_CELL;
+      const b = a + GRID_CELL;
+      target.push(u, 0, a, u, 0, b, a, 0, u, b, 0, u);
+    }
+  }
+  const group = new THREE.Group();
+  for (const [points, color] of [
+    [minor, 0xcbd4df],
+    [major, 0x93a2b5],
+  ] as const) {
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute('position', new THREE.Float32BufferAttribute(points, 3));
+    group.add(new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color })));
+  }
+  return group;
 }
 
 /** Short world axes at the origin: x (forward at psi = 0) red, y (left) green. */
