@@ -36,7 +36,7 @@ MEASURED = ("theta_m", "psi", "theta", "omega")
 
 @dataclass(frozen=True)
 class SeedLinearization:
-    """The seed's eqs. (60)-(62): ``d/dt [v_m, omega, xi] = A [v_m, omega, xi] + B [V_x, V_psi]``."""
+    """The seed's eqs. (60)-(62): ``d[v_m, omega, xi]/dt = A [v_m, omega, xi] + B [V_x, V_psi]``."""
 
     A: np.ndarray
     B: np.ndarray
@@ -83,15 +83,24 @@ class Linearization:
         """Index of a state by name."""
         return self.states.index(name)
 
-    def subsystem(self, states: tuple[str, ...], inputs: tuple[str, ...] = ("V_x", "V_psi")) -> ct.StateSpace:
+    def subsystem(
+        self, states: tuple[str, ...], inputs: tuple[str, ...] = ("V_x", "V_psi")
+    ) -> ct.StateSpace:
         """The linear model restricted to some states (a decoupled block) and inputs."""
         idx = [self.index(s) for s in states]
         B = self.B @ T_VX_VPSI
         cols = [("V_x", "V_psi").index(i) for i in inputs]
         A_s = self.A[np.ix_(idx, idx)]
         B_s = B[np.ix_(idx, cols)]
-        return ct.ss(A_s, B_s, np.eye(len(idx)), np.zeros((len(idx), len(cols))),
-                     states=list(states), inputs=list(inputs), outputs=list(states))  # fmt: skip
+        return ct.ss(
+            A_s,
+            B_s,
+            np.eye(len(idx)),
+            np.zeros((len(idx), len(cols))),
+            states=list(states),
+            inputs=list(inputs),
+            outputs=list(states),
+        )
 
     def controllability_rank(self, states: tuple[str, ...] | None = None) -> int:
         """Rank of the controllability matrix (of a block if ``states`` is given)."""
@@ -114,8 +123,11 @@ class Linearization:
         if out not in self.states:
             raise GeerosInputError(f"unknown output {out!r}")
         sys = self.ss_vx_vpsi if inp in ("V_x", "V_psi") else self.ss
-        tf = ct.minreal(ct.ss2tf(sys[self.index(out), list(sys.input_labels).index(inp)]),
-                        tol=1e-9, verbose=False)  # fmt: skip
+        tf = ct.minreal(
+            ct.ss2tf(sys[self.index(out), list(sys.input_labels).index(inp)]),
+            tol=1e-9,
+            verbose=False,
+        )
         return ct.tf(tf.num, tf.den, inputs=[inp], outputs=[out], name=f"{inp}->{out}")
 
 
@@ -129,8 +141,12 @@ def seed_linearization(params: ParameterSet) -> SeedLinearization:
     return SeedLinearization(A=A, B=B, params=params)
 
 
-def linearize(params: ParameterSet, variant: Variant = "rigid", x0: np.ndarray | None = None,
-              u0: np.ndarray | None = None) -> Linearization:  # fmt: skip
+def linearize(
+    params: ParameterSet,
+    variant: Variant = "rigid",
+    x0: np.ndarray | None = None,
+    u0: np.ndarray | None = None,
+) -> Linearization:
     """Jacobian linearisation about ``(x0, u0)`` (default: upright at rest, zero input).
 
     Raises
@@ -154,10 +170,35 @@ def linearize(params: ParameterSet, variant: Variant = "rigid", x0: np.ndarray |
         raise GeerosInputError(f"(x0, u0) is not an equilibrium: dx/dt = {dx.tolist()}")
     A, B = model.jacobian(x0, u0)
     names = tuple(s.name for s in states_of(variant))
-    ss = ct.ss(A, B, np.eye(len(names)), np.zeros((len(names), 2)), states=list(names),
-               inputs=list(INPUT_NAMES), outputs=list(names), name=f"geeros_{variant}")  # fmt: skip
-    ss2 = ct.ss(A, B @ T_VX_VPSI, np.eye(len(names)), np.zeros((len(names), 2)),
-                states=list(names), inputs=["V_x", "V_psi"], outputs=list(names),
-                name=f"geeros_{variant}_vx_vpsi")  # fmt: skip
-    return Linearization(A=A, B=B, x0=x0, u0=u0, states=names, inputs=INPUT_NAMES,
-                         params=params, variant=variant, ss=ss, ss_vx_vpsi=ss2)  # fmt: skip
+    ss = ct.ss(
+        A,
+        B,
+        np.eye(len(names)),
+        np.zeros((len(names), 2)),
+        states=list(names),
+        inputs=list(INPUT_NAMES),
+        outputs=list(names),
+        name=f"geeros_{variant}",
+    )
+    ss2 = ct.ss(
+        A,
+        B @ T_VX_VPSI,
+        np.eye(len(names)),
+        np.zeros((len(names), 2)),
+        states=list(names),
+        inputs=["V_x", "V_psi"],
+        outputs=list(names),
+        name=f"geeros_{variant}_vx_vpsi",
+    )
+    return Linearization(
+        A=A,
+        B=B,
+        x0=x0,
+        u0=u0,
+        states=names,
+        inputs=INPUT_NAMES,
+        params=params,
+        variant=variant,
+        ss=ss,
+        ss_vx_vpsi=ss2,
+    )

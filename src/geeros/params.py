@@ -30,7 +30,7 @@ import os
 import tempfile
 import tomllib
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -58,10 +58,15 @@ class ParameterSpec:
                 f"parameter {self.name} must be a number, got {value!r} ({type(value).__name__})"
             )
         v = float(value)
-        ok = math.isfinite(v) and v <= self.high and (v >= self.low if self.low_inclusive else v > self.low)
+        ok = (
+            math.isfinite(v)
+            and v <= self.high
+            and (v >= self.low if self.low_inclusive else v > self.low)
+        )
         if not ok:
             raise ParameterError(
-                f"parameter {self.name} = {value!r} is outside its allowed range {self.range_text()}"
+                f"parameter {self.name} = {value!r} is outside its allowed range "
+                f"{self.range_text()}"
                 f" ({self.meaning_en}, {self.unit})"
             )
         return v
@@ -76,34 +81,103 @@ class ParameterSpec:
 # catch unit mistakes (a radius in mm, a mass in g). Zero is allowed where the lossless
 # model needs it (K_t, K_b, d, f_w) and for g (a model on its side, for energy checks).
 _SPECS: tuple[ParameterSpec, ...] = (
-    ParameterSpec("J_W", "kg m^2", "inertia of one wheel about its axle",
-                  "inertie d'une roue autour de son axe", 0.0, 1e-2, False),
-    ParameterSpec("J_m", "kg m^2", "inertia of one motor rotor about its axis",
-                  "inertie du rotor d'un moteur", 0.0, 1e-3, False),
-    ParameterSpec("K_t", "N m/A", "motor torque constant",
-                  "constante de couple d'un moteur", 0.0, 1.0, True),
-    ParameterSpec("K_b", "V s/rad", "motor back-EMF constant",
-                  "constante de force contre-électromotrice", 0.0, 1.0, True),
+    ParameterSpec(
+        "J_W",
+        "kg m^2",
+        "inertia of one wheel about its axle",
+        "inertie d'une roue autour de son axe",
+        0.0,
+        1e-2,
+        False,
+    ),
+    ParameterSpec(
+        "J_m",
+        "kg m^2",
+        "inertia of one motor rotor about its axis",
+        "inertie du rotor d'un moteur",
+        0.0,
+        1e-3,
+        False,
+    ),
+    ParameterSpec(
+        "K_t", "N m/A", "motor torque constant", "constante de couple d'un moteur", 0.0, 1.0, True
+    ),
+    ParameterSpec(
+        "K_b",
+        "V s/rad",
+        "motor back-EMF constant",
+        "constante de force contre-électromotrice",
+        0.0,
+        1.0,
+        True,
+    ),
     ParameterSpec("L", "H", "motor inductance", "inductance du moteur", 0.0, 1.0, False),
-    ParameterSpec("M", "kg", "mass of the body (without wheels)", "masse du corps", 0.0, 50.0, False),
+    ParameterSpec(
+        "M", "kg", "mass of the body (without wheels)", "masse du corps", 0.0, 50.0, False
+    ),
     ParameterSpec("R", "m", "wheel radius", "rayon d'une roue", 0.0, 0.5, False),
-    ParameterSpec("R_m", "ohm", "motor winding resistance", "résistance interne d'un moteur",
-                  0.0, 100.0, False),
-    ParameterSpec("W", "m", "distance between the wheels", "distance entre les roues", 0.0, 2.0, False),
-    ParameterSpec("a", "m", "body height (centre of gravity at a/2 above the axle)",
-                  "hauteur (centre de gravité à a/2 de l'axe)", 0.0, 2.0, False),
-    ParameterSpec("d", "N m s/rad", "motor viscous friction (wheel side)",
-                  "coefficient de frottement d'un moteur", 0.0, 1.0, True),
-    ParameterSpec("f_w", "N m s/rad", "wheel-ground viscous friction",
-                  "coefficient de frottement d'une roue sur le sol", 0.0, 1.0, True),
-    ParameterSpec("g", "m/s^2", "gravitational acceleration", "accélération de la pesanteur",
-                  0.0, 30.0, True),
+    ParameterSpec(
+        "R_m",
+        "ohm",
+        "motor winding resistance",
+        "résistance interne d'un moteur",
+        0.0,
+        100.0,
+        False,
+    ),
+    ParameterSpec(
+        "W", "m", "distance between the wheels", "distance entre les roues", 0.0, 2.0, False
+    ),
+    ParameterSpec(
+        "a",
+        "m",
+        "body height (centre of gravity at a/2 above the axle)",
+        "hauteur (centre de gravité à a/2 de l'axe)",
+        0.0,
+        2.0,
+        False,
+    ),
+    ParameterSpec(
+        "d",
+        "N m s/rad",
+        "motor viscous friction (wheel side)",
+        "coefficient de frottement d'un moteur",
+        0.0,
+        1.0,
+        True,
+    ),
+    ParameterSpec(
+        "f_w",
+        "N m s/rad",
+        "wheel-ground viscous friction",
+        "coefficient de frottement d'une roue sur le sol",
+        0.0,
+        1.0,
+        True,
+    ),
+    ParameterSpec(
+        "g", "m/s^2", "gravitational acceleration", "accélération de la pesanteur", 0.0, 30.0, True
+    ),
     ParameterSpec("m", "kg", "mass of one wheel", "masse d'une roue", 0.0, 10.0, False),
     ParameterSpec("n", "1", "gear ratio", "rapport de réduction", 1.0, 1000.0, True),
-    ParameterSpec("J_psi", "kg m^2", "body inertia about the vertical axis through the axle centre",
-                  "inertie autour de l'axe vertical", 0.0, 1.0, False),
-    ParameterSpec("J_theta", "kg m^2", "body inertia about the motor axis, at the centre of gravity",
-                  "inertie autour de l'axe des moteurs", 0.0, 1.0, False),
+    ParameterSpec(
+        "J_psi",
+        "kg m^2",
+        "body inertia about the vertical axis through the axle centre",
+        "inertie autour de l'axe vertical",
+        0.0,
+        1.0,
+        False,
+    ),
+    ParameterSpec(
+        "J_theta",
+        "kg m^2",
+        "body inertia about the motor axis, at the centre of gravity",
+        "inertie autour de l'axe des moteurs",
+        0.0,
+        1.0,
+        False,
+    ),
 )
 
 PARAMETER_SPECS: dict[str, ParameterSpec] = {s.name: s for s in _SPECS}
@@ -209,15 +283,31 @@ def _expand_aliases(values: Mapping[str, Any]) -> dict[str, Any]:
 
 
 _DOCUMENT = {
-    "J_W": 0.000024, "J_m": 0.000003, "K": 0.01, "L": 0.003, "M": 0.9, "R": 0.045,
-    "R_m": 3.0, "W": 0.17, "a": 0.1, "d": 0.0025, "f_w": 0.0, "g": 9.81, "m": 0.024,
-    "n": 34.0, "J_psi": 0.0004, "J_theta": 0.002,
-}  # fmt: skip
+    "J_W": 0.000024,
+    "J_m": 0.000003,
+    "K": 0.01,
+    "L": 0.003,
+    "M": 0.9,
+    "R": 0.045,
+    "R_m": 3.0,
+    "W": 0.17,
+    "a": 0.1,
+    "d": 0.0025,
+    "f_w": 0.0,
+    "g": 9.81,
+    "m": 0.024,
+    "n": 34.0,
+    "J_psi": 0.0004,
+    "J_theta": 0.002,
+}
 
 #: Named presets: (values, provenance).
 PRESETS: dict[str, tuple[dict[str, float], str]] = {
     "document": (_DOCUMENT, "Equations du robot Geeros, eq. 56"),
-    "program": ({**_DOCUMENT, "W": 0.14}, "eq. 56 with W = 0.14 m, as in the program Geeros.py v3.1"),
+    "program": (
+        {**_DOCUMENT, "W": 0.14},
+        "eq. 56 with W = 0.14 m, as in the program Geeros.py v3.1",
+    ),
     "manual": (
         {**_DOCUMENT, "R_m": 2.5, "d": 0.005, "W": 0.14},
         "eq. 56 with the manual v2.5 motor data R_m = 2.5 ohm, d = 0.005 N m s/rad, and W = 0.14 m",
@@ -260,8 +350,11 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float]:
     return out
 
 
-def resolve(preset_name: str = DEFAULT_PRESET, overrides: Iterable[str] = (),
-            file: str | os.PathLike[str] | None = None) -> ParameterSet:  # fmt: skip
+def resolve(
+    preset_name: str = DEFAULT_PRESET,
+    overrides: Iterable[str] = (),
+    file: str | os.PathLike[str] | None = None,
+) -> ParameterSet:
     """Parameters from a TOML file or a preset, then ``--set`` overrides (the CLI's path)."""
     base = load_toml(file) if file is not None else preset(preset_name)
     return base.with_overrides(parse_overrides(overrides))

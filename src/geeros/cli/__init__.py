@@ -50,8 +50,11 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--version", action="version", version=f"geeros {__version__}")
-    parser.add_argument("--lang", choices=("en", "fr"),
-                        help=tr("language of messages and reports", "langue des messages et rapports"))  # fmt: skip
+    parser.add_argument(
+        "--lang",
+        choices=("en", "fr"),
+        help=tr("language of messages and reports", "langue des messages et rapports"),
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMAND_MODULES:
         try:

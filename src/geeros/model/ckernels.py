@@ -44,8 +44,9 @@ def _build(source: Path, target: Path) -> None:
     fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
     os.close(fd)
     try:
-        subprocess.run([cc, *CFLAGS, "-o", tmp, str(source), "-lm"], check=True,
-                       capture_output=True, text=True)  # fmt: skip
+        subprocess.run(
+            [cc, *CFLAGS, "-o", tmp, str(source), "-lm"], check=True, capture_output=True, text=True
+        )
         os.replace(tmp, target)  # atomic: concurrent builders never see a partial file
     except subprocess.CalledProcessError as exc:
         Path(tmp).unlink(missing_ok=True)
@@ -56,8 +57,18 @@ def _build(source: Path, target: Path) -> None:
 
 
 _dptr = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
-_RK4_ARGTYPES = [ctypes.c_long, ctypes.c_long, ctypes.c_double, _dptr, _dptr, ctypes.c_long,
-                 _dptr, ctypes.c_long, _dptr, ctypes.c_long]  # fmt: skip
+_RK4_ARGTYPES = [
+    ctypes.c_long,
+    ctypes.c_long,
+    ctypes.c_double,
+    _dptr,
+    _dptr,
+    ctypes.c_long,
+    _dptr,
+    ctypes.c_long,
+    _dptr,
+    ctypes.c_long,
+]
 
 
 @cache

@@ -121,8 +121,15 @@ _JAC = {"rigid": _kernels.rigid_jacobian, "inductance": _kernels.inductance_jaco
 _ZERO_W = np.zeros(3)
 
 
-def rk4_steps(variant: Variant, x: np.ndarray, u: np.ndarray, w: np.ndarray, p: np.ndarray,
-              h: float, nsteps: int) -> np.ndarray:  # fmt: skip
+def rk4_steps(
+    variant: Variant,
+    x: np.ndarray,
+    u: np.ndarray,
+    w: np.ndarray,
+    p: np.ndarray,
+    h: float,
+    nsteps: int,
+) -> np.ndarray:
     """NumPy RK4 with ``u`` and ``w`` held (zero-order hold); the C kernels' twin."""
     rhs = _RHS[variant]
     x = np.array(x, dtype=np.float64)
@@ -149,10 +156,16 @@ class GeerosModel:
         Integrator backend for :meth:`step`; ``"auto"`` uses C when a compiler is found.
     """
 
-    def __init__(self, params: ParameterSet | Sequence[ParameterSet] | np.ndarray,
-                 variant: Variant = "rigid", backend: str = "auto") -> None:  # fmt: skip
+    def __init__(
+        self,
+        params: ParameterSet | Sequence[ParameterSet] | np.ndarray,
+        variant: Variant = "rigid",
+        backend: str = "auto",
+    ) -> None:
         if variant not in _RHS:
-            raise GeerosInputError(f"unknown model variant {variant!r}; use 'rigid' or 'inductance'")
+            raise GeerosInputError(
+                f"unknown model variant {variant!r}; use 'rigid' or 'inductance'"
+            )
         if backend not in ("auto", "c", "numpy"):
             raise GeerosInputError(f"unknown backend {backend!r}; use 'auto', 'c' or 'numpy'")
         self.variant: Variant = variant
@@ -170,15 +183,21 @@ class GeerosModel:
     def f(self, t: float, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
         """State derivative (eqs. 47-55), for any leading batch shape."""
         del t  # time-invariant
-        return _RHS[self.variant](np.asarray(x, float), np.asarray(u, float),
-                                  _ZERO_W if w is None else np.asarray(w, float), self.p)  # fmt: skip
+        return _RHS[self.variant](
+            np.asarray(x, float),
+            np.asarray(u, float),
+            _ZERO_W if w is None else np.asarray(w, float),
+            self.p,
+        )
 
-    def jacobian(self, x: np.ndarray, u: np.ndarray,
-                 w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def jacobian(
+        self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Exact partial derivatives ``(A = df/dx, B = df/du)`` at ``(x, u)``."""
         x = np.asarray(x, float)
-        flat = _JAC[self.variant](x, np.asarray(u, float),
-                                  _ZERO_W if w is None else np.asarray(w, float), self.p)  # fmt: skip
+        flat = _JAC[self.variant](
+            x, np.asarray(u, float), _ZERO_W if w is None else np.asarray(w, float), self.p
+        )
         nx = self.n_x
         A = flat[..., : nx * nx].reshape((*flat.shape[:-1], nx, nx))
         B = flat[..., nx * nx :].reshape((*flat.shape[:-1], nx, 2))
@@ -195,15 +214,17 @@ class GeerosModel:
         :func:`geeros.model.symbolic.imu_expressions`.
         """
         h_arr = np.asarray(h, float)[..., None]
-        return _kernels.imu(np.asarray(x, float)[..., :8], np.asarray(dx, float)[..., :8],
-                            self.p, h_arr)  # fmt: skip
+        return _kernels.imu(
+            np.asarray(x, float)[..., :8], np.asarray(dx, float)[..., :8], self.p, h_arr
+        )
 
     def equilibrium(self) -> np.ndarray:
         """The upright state at rest (all zeros): an equilibrium for zero input."""
         return np.zeros(self.n_x)
 
-    def step(self, x: np.ndarray, u: np.ndarray, h: float, nsteps: int = 1,
-             w: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    def step(
+        self, x: np.ndarray, u: np.ndarray, h: float, nsteps: int = 1, w: np.ndarray | None = None
+    ) -> np.ndarray:
         """Advance ``x`` by ``nsteps`` RK4 steps of ``h`` s with ``u`` and ``w`` held.
 
         ``x`` is ``(n_x,)`` or ``(N, n_x)``; ``u``, ``w`` and the parameters broadcast
@@ -223,6 +244,10 @@ class GeerosModel:
             if a2.shape[0] not in (1, N):
                 raise GeerosInputError(f"batch of {a2.shape[0]} does not match {N} robots")
             args += [a2, 0 if a2.shape[0] == 1 else width]
-        fn = self._lib.geeros_rigid_rk4 if self.variant == "rigid" else self._lib.geeros_inductance_rk4
+        fn = (
+            self._lib.geeros_rigid_rk4
+            if self.variant == "rigid"
+            else self._lib.geeros_inductance_rk4
+        )
         fn(N, int(nsteps), float(h), xb, *args)
         return xb[0] if single else xb.reshape(x.shape)

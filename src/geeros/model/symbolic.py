@@ -37,8 +37,24 @@ K = sp.Symbol("K", positive=True)  # the seed's single motor constant
 
 #: Kernel parameter symbols, in the order of :data:`geeros.params.PARAMETER_NAMES`.
 PARAM_SYMBOLS: tuple[sp.Symbol, ...] = (
-    J_W, J_m, K_t, K_b, L_ind, M, R, R_m, W, a, d, f_w, g, m, n, J_psi, J_theta
-)  # fmt: skip
+    J_W,
+    J_m,
+    K_t,
+    K_b,
+    L_ind,
+    M,
+    R,
+    R_m,
+    W,
+    a,
+    d,
+    f_w,
+    g,
+    m,
+    n,
+    J_psi,
+    J_theta,
+)
 
 # Time functions.
 theta_m = sp.Function("theta_m", real=True)(t)
@@ -112,8 +128,14 @@ class Derivation:
     kinetic: sp.Expr | None = None
     potential: sp.Expr | None = None
 
-    def add(self, number: int, title: str, title_fr: str, *relations: tuple[sp.Expr, sp.Expr],
-            note: str = "") -> Equation:  # fmt: skip
+    def add(
+        self,
+        number: int,
+        title: str,
+        title_fr: str,
+        *relations: tuple[sp.Expr, sp.Expr],
+        note: str = "",
+    ) -> Equation:
         eq = Equation(number, title, title_fr, tuple(relations), note)
         self.equations[number] = eq
         return eq
@@ -162,22 +184,36 @@ def derive() -> Derivation:
     dv = Derivation()
     # --- Generalised coordinates and wheel angles, eqs. (1)-(3).
     dv.add(1, "Mean wheel angle", "Angle moyen des roues", (theta_m, (theta_RD + theta_RG) / 2))
-    dv.add(2, "Yaw angle from the wheel angles", "Angle de lacet",
-           (psi, R * (theta_RD - theta_RG) / W))  # fmt: skip
+    dv.add(
+        2, "Yaw angle from the wheel angles", "Angle de lacet", (psi, R * (theta_RD - theta_RG) / W)
+    )
     sol = sp.solve(
         [sp.Eq(theta_m, (theta_RD + theta_RG) / 2), sp.Eq(psi, R * (theta_RD - theta_RG) / W)],
         [theta_RD, theta_RG],
         dict=True,
     )[0]
     th_RD, th_RG = sp.simplify(sol[theta_RD]), sp.simplify(sol[theta_RG])
-    dv.add(3, "Wheel angles from theta_m and psi", "Angles de chaque roue",
-           (theta_RD, th_RD), (theta_RG, th_RG))  # fmt: skip
+    dv.add(
+        3,
+        "Wheel angles from theta_m and psi",
+        "Angles de chaque roue",
+        (theta_RD, th_RD),
+        (theta_RG, th_RG),
+    )
 
     # --- Kinematics, eqs. (4)-(15).
-    dv.add(4, "Axle centre velocity, x", "Vitesse du centre de l'axe, x",
-           (D(x_m), R * D(theta_m) * sp.cos(psi)))  # fmt: skip
-    dv.add(5, "Axle centre velocity, y", "Vitesse du centre de l'axe, y",
-           (D(y_m), R * D(theta_m) * sp.sin(psi)))  # fmt: skip
+    dv.add(
+        4,
+        "Axle centre velocity, x",
+        "Vitesse du centre de l'axe, x",
+        (D(x_m), R * D(theta_m) * sp.cos(psi)),
+    )
+    dv.add(
+        5,
+        "Axle centre velocity, y",
+        "Vitesse du centre de l'axe, y",
+        (D(y_m), R * D(theta_m) * sp.sin(psi)),
+    )
     dv.add(6, "Axle centre altitude", "Altitude du centre de l'axe", (z_m, R))
     x_G = x_m + a / 2 * sp.sin(theta) * sp.cos(psi)
     y_G = y_m + a / 2 * sp.sin(theta) * sp.sin(psi)
@@ -192,10 +228,20 @@ def derive() -> Derivation:
     y_RG = y_m + W / 2 * sp.cos(psi)
     names = [sp.Function(s)(t) for s in ("x_RD", "y_RD", "z_RD", "x_RG", "y_RG", "z_RG")]
     for k, (sym, expr, fr) in enumerate(
-        zip(names, (x_RD, y_RD, z_m, x_RG, y_RG, z_m),
-            ("Roue droite, x", "Roue droite, y", "Roue droite, z",
-             "Roue gauche, x", "Roue gauche, y", "Roue gauche, z"), strict=True)
-    ):  # fmt: skip
+        zip(
+            names,
+            (x_RD, y_RD, z_m, x_RG, y_RG, z_m),
+            (
+                "Roue droite, x",
+                "Roue droite, y",
+                "Roue droite, z",
+                "Roue gauche, x",
+                "Roue gauche, y",
+                "Roue gauche, z",
+            ),
+            strict=True,
+        )
+    ):
         side = "Right" if k < 3 else "Left"
         dv.add(10 + k, f"{side} wheel position, {'xyz'[k % 3]}", fr, (sym, expr))
 
@@ -207,10 +253,17 @@ def derive() -> Derivation:
     )
     dv.add(16, "Translational kinetic energy", "Energie cinétique de translation", (T1_s, T1_def))
     # sin^2 + cos^2 = 1, applied by substitution: exact and much faster than simplify().
-    pythagoras = {sp.sin(psi) ** 2: 1 - sp.cos(psi) ** 2, sp.sin(theta) ** 2: 1 - sp.cos(theta) ** 2}
+    pythagoras = {
+        sp.sin(psi) ** 2: 1 - sp.cos(psi) ** 2,
+        sp.sin(theta) ** 2: 1 - sp.cos(theta) ** 2,
+    }
     T1 = sp.expand(sp.expand(_subs_rolling(T1_def).doit()).subs(pythagoras))
-    dv.add(17, "Translational kinetic energy in theta_m, theta, psi",
-           "Energie cinétique de translation en theta_m, theta, psi", (T1_s, T1))  # fmt: skip
+    dv.add(
+        17,
+        "Translational kinetic energy in theta_m, theta, psi",
+        "Energie cinétique de translation en theta_m, theta, psi",
+        (T1_s, T1),
+    )
     # Rotor kinetic energy: the rotor turns at n times the wheel's speed relative to the body.
     T2_def = (
         J_W / 2 * D(theta_RD) ** 2
@@ -223,8 +276,12 @@ def derive() -> Derivation:
     dv.add(18, "Rotational kinetic energy", "Energie cinétique de rotation", (T2_s, T2_def))
     wheel_subs = {theta_RD: th_RD, theta_RG: th_RG}
     T2 = sp.expand(T2_def.subs(wheel_subs).doit())
-    dv.add(19, "Rotational kinetic energy in theta_m, theta, psi",
-           "Energie cinétique de rotation en theta_m, theta, psi", (T2_s, T2))  # fmt: skip
+    dv.add(
+        19,
+        "Rotational kinetic energy in theta_m, theta, psi",
+        "Energie cinétique de rotation en theta_m, theta, psi",
+        (T2_s, T2),
+    )
     z_RD_f, z_RG_f = names[2], names[5]
     U_def = m * g * z_RD_f + m * g * z_RG_f + M * g * zs(t)
     dv.add(20, "Potential energy", "Energie potentielle", (U_s, U_def))
@@ -237,15 +294,21 @@ def derive() -> Derivation:
     lhs_tm = _lagrange_lhs(lag, theta_m)
     lhs_th = _lagrange_lhs(lag, theta)
     lhs_ps = _lagrange_lhs(lag, psi)
-    dv.add(23, "Lagrange equation in theta_m", "Equation de Lagrange en theta_m",
-           (F_theta_m_s, lhs_tm))  # fmt: skip
+    dv.add(
+        23, "Lagrange equation in theta_m", "Equation de Lagrange en theta_m", (F_theta_m_s, lhs_tm)
+    )
     dv.add(24, "Lagrange equation in theta", "Equation de Lagrange en theta", (F_theta_s, lhs_th))
     dv.add(25, "Lagrange equation in psi", "Equation de Lagrange en psi", (F_psi_s, lhs_ps))
 
     # --- Generalised forces from the motors, eqs. (26)-(37).
     F_RD = n * K_t * i_RD + d * (D(theta) - D(theta_RD)) - f_w * D(theta_RD)
     F_RG = n * K_t * i_RG + d * (D(theta) - D(theta_RG)) - f_w * D(theta_RG)
-    F_th = -n * K_t * i_RG - n * K_t * i_RD - d * (D(theta) - D(theta_RG)) - d * (D(theta) - D(theta_RD))
+    F_th = (
+        -n * K_t * i_RG
+        - n * K_t * i_RD
+        - d * (D(theta) - D(theta_RG))
+        - d * (D(theta) - D(theta_RD))
+    )
     dv.add(26, "Right wheel torque", "Couple sur la roue droite", (F_RD_s, F_RD))
     dv.add(27, "Left wheel torque", "Couple sur la roue gauche", (F_RG_s, F_RG))
     dv.add(28, "Reaction torque on the body", "Couple de réaction sur le corps", (F_theta_s, F_th))
@@ -257,19 +320,37 @@ def derive() -> Derivation:
     F_RD_v = sp.collect(sp.expand(F_RD.subs(cur)), [D(theta_RD), D(theta)])
     F_RG_v = sp.collect(sp.expand(F_RG.subs(cur)), [D(theta_RG), D(theta)])
     F_th_v = sp.expand(F_th.subs(cur))
-    dv.add(31, "Right wheel torque with the current substituted", "F_RD, courant substitué",
-           (F_RD_s, F_RD_v))  # fmt: skip
-    dv.add(32, "Left wheel torque with the current substituted", "F_RG, courant substitué",
-           (F_RG_s, F_RG_v))  # fmt: skip
+    dv.add(
+        31,
+        "Right wheel torque with the current substituted",
+        "F_RD, courant substitué",
+        (F_RD_s, F_RD_v),
+    )
+    dv.add(
+        32,
+        "Left wheel torque with the current substituted",
+        "F_RG, courant substitué",
+        (F_RG_s, F_RG_v),
+    )
     F_th_q = sp.expand(F_th_v.subs(wheel_subs).doit())
     dv.add(33, "Body torque in theta_m, theta", "F_theta en theta_m, theta", (F_theta_s, F_th_q))
-    dv.add(34, "Longitudinal generalised force", "Force généralisée longitudinale",
-           (F_theta_m_s, F_RD_s + F_RG_s))  # fmt: skip
-    dv.add(35, "Yaw generalised force", "Force généralisée de rotation",
-           (F_psi_s, W * (F_RD_s - F_RG_s) / (2 * R)))  # fmt: skip
+    dv.add(
+        34,
+        "Longitudinal generalised force",
+        "Force généralisée longitudinale",
+        (F_theta_m_s, F_RD_s + F_RG_s),
+    )
+    dv.add(
+        35,
+        "Yaw generalised force",
+        "Force généralisée de rotation",
+        (F_psi_s, W * (F_RD_s - F_RG_s) / (2 * R)),
+    )
     F_tm_q = sp.expand((F_RD_v + F_RG_v).subs(wheel_subs).doit())
     F_ps_q = sp.expand((W * (F_RD_v - F_RG_v) / (2 * R)).subs(wheel_subs).doit())
-    dv.add(36, "Longitudinal generalised force in theta_m, theta", "F_theta_m", (F_theta_m_s, F_tm_q))
+    dv.add(
+        36, "Longitudinal generalised force in theta_m, theta", "F_theta_m", (F_theta_m_s, F_tm_q)
+    )
     dv.add(37, "Yaw generalised force in psi", "F_psi", (F_psi_s, F_ps_q))
 
     # --- Equations of motion (38)-(40): Lagrange's left side minus the forces, = 0,
@@ -283,43 +364,73 @@ def derive() -> Derivation:
         dv.add(38 + k, f"Equation of motion {k + 1} (= 0)", f"Equation du mouvement {fr}", (eq, 0))
 
     # --- Change of input, eqs. (41)-(43), and the equations of motion in V_x, V_psi (44)-(46).
-    dv.add(41, "Longitudinal command voltage", "Tension de commande longitudinale",
-           (V_x, (V_RD + V_RG) / 2))  # fmt: skip
+    dv.add(
+        41,
+        "Longitudinal command voltage",
+        "Tension de commande longitudinale",
+        (V_x, (V_RD + V_RG) / 2),
+    )
     dv.add(42, "Yaw command voltage", "Tension de commande de rotation", (V_psi, (V_RD - V_RG) / 2))
-    dv.add(43, "Motor voltages from V_x, V_psi", "Tensions des moteurs",
-           (V_RD, V_x + V_psi), (V_RG, V_x - V_psi))  # fmt: skip
+    dv.add(
+        43,
+        "Motor voltages from V_x, V_psi",
+        "Tensions des moteurs",
+        (V_RD, V_x + V_psi),
+        (V_RG, V_x - V_psi),
+    )
     vsubs = {V_RD: V_x + V_psi, V_RG: V_x - V_psi}
     eom_v = [sp.expand(e.subs(vsubs)) for e in eom]
     for k, eq in enumerate(eom_v):
-        dv.add(44 + k, f"Equation of motion {k + 1} in V_x, V_psi (= 0)",
-               f"Equation du mouvement {k + 1} en V_x, V_psi", (eq, 0))  # fmt: skip
+        dv.add(
+            44 + k,
+            f"Equation of motion {k + 1} in V_x, V_psi (= 0)",
+            f"Equation du mouvement {k + 1} en V_x, V_psi",
+            (eq, 0),
+        )
 
     # --- Velocities (47)-(49).
-    dv.add(47, "Mean wheel angle rate", "Vitesse angulaire moyenne des roues", (D(theta_m), v_m / R))
+    dv.add(
+        47, "Mean wheel angle rate", "Vitesse angulaire moyenne des roues", (D(theta_m), v_m / R)
+    )
     dv.add(48, "Tilt rate", "Vitesse d'inclinaison", (D(theta), omega))
     dv.add(49, "Yaw rate", "Vitesse de lacet", (D(psi), xi))
     vel = {
-        D(theta_m, 2): D(v_m) / R, D(theta, 2): D(omega), D(psi, 2): D(xi),
-        D(theta_m): v_m / R, D(theta): omega, D(psi): xi,
-    }  # fmt: skip
+        D(theta_m, 2): D(v_m) / R,
+        D(theta, 2): D(omega),
+        D(psi, 2): D(xi),
+        D(theta_m): v_m / R,
+        D(theta): omega,
+        D(psi): xi,
+    }
     eom_w = [sp.expand(e.subs(vel)) for e in eom_v]
     # (50)-(52): each equation solved for its own highest derivative (still coupled).
     own = (D(v_m), D(omega), D(xi))
     for k, (eq, dd) in enumerate(zip(eom_w, own, strict=True)):
-        dv.add(50 + k, f"Equation of motion {k + 1} solved for d{dd.args[0].func}/dt",
-               f"Equation {k + 1} résolue", (dd, sp.solve(eq, dd)[0]))  # fmt: skip
+        dv.add(
+            50 + k,
+            f"Equation of motion {k + 1} solved for d{dd.args[0].func}/dt",
+            f"Equation {k + 1} résolue",
+            (dd, sp.solve(eq, dd)[0]),
+        )
     # (53)-(55): the explicit ODE, by solving the linear system in the accelerations.
     acc = sp.Matrix(own)
     mass = sp.Matrix(eom_w).jacobian(acc).expand()
     force = -(sp.Matrix(eom_w) - mass * acc).expand()
     for k, dd in enumerate(own):
-        dv.add(53 + k, f"Explicit ODE for d{dd.args[0].func}/dt", f"Système explicite {k + 1}",
-               (dd, _solve_block(mass, force)[k]))  # fmt: skip
+        dv.add(
+            53 + k,
+            f"Explicit ODE for d{dd.args[0].func}/dt",
+            f"Système explicite {k + 1}",
+            (dd, _solve_block(mass, force)[k]),
+        )
 
     # --- Objects for the numeric model (in plain state symbols).
-    xs_, ys_, ps_, tm_, th_, vm_, om_, xi_ = STATE_SYMBOLS
+    _, _, ps_, tm_, th_, vm_, om_, xi_ = STATE_SYMBOLS
     to_state = {v_m: vm_, omega: om_, xi: xi_, theta: th_, psi: ps_, theta_m: tm_}
-    vin = {V_x: (INPUT_SYMBOLS[0] + INPUT_SYMBOLS[1]) / 2, V_psi: (INPUT_SYMBOLS[0] - INPUT_SYMBOLS[1]) / 2}
+    vin = {
+        V_x: (INPUT_SYMBOLS[0] + INPUT_SYMBOLS[1]) / 2,
+        V_psi: (INPUT_SYMBOLS[0] - INPUT_SYMBOLS[1]) / 2,
+    }
     to_plain = {**vin, V_RD: INPUT_SYMBOLS[0], V_RG: INPUT_SYMBOLS[1]}
     dv.mass_matrix = mass.subs(to_state)
     dv.forcing = force.subs(to_plain).subs(to_state)
@@ -344,16 +455,29 @@ def derive() -> Derivation:
 
     doc = PRESETS["document"][0]
     num = {s: sp.Float(doc["K"] if s in (K_t, K_b) else doc[str(s)]) for s in PARAM_SYMBOLS}
-    dv.add(56, "Numeric parameters", "Valeurs numériques des paramètres",
-           *((s, num[s]) for s in PARAM_SYMBOLS), note="K_t = K_b = K = 0.01")  # fmt: skip
+    dv.add(
+        56,
+        "Numeric parameters",
+        "Valeurs numériques des paramètres",
+        *((s, num[s]) for s in PARAM_SYMBOLS),
+        note="K_t = K_b = K = 0.01",
+    )
     zero_tilt = {theta: 0}
     for k, dd in enumerate(own):
-        dv.add(57 + k, f"Explicit ODE {k + 1} with the parameters of eq. 56",
-               f"Equation {k + 1} numérique", (dd, sp.expand(dv.rhs(53 + k).subs(num))),
-               note="missing from the seed: it announces these equations but prints none")  # fmt: skip
+        dv.add(
+            57 + k,
+            f"Explicit ODE {k + 1} with the parameters of eq. 56",
+            f"Equation {k + 1} numérique",
+            (dd, sp.expand(dv.rhs(53 + k).subs(num))),
+            note="missing from the seed: it announces these equations but prints none",
+        )
         lin = sp.expand(dv.rhs(53 + k).subs(zero_tilt).subs(num))
-        dv.add(60 + k, f"Explicit ODE {k + 1} at theta = 0 (the seed's 'linearisation')",
-               f"Equation {k + 1} en theta = 0", (dd, lin))  # fmt: skip
+        dv.add(
+            60 + k,
+            f"Explicit ODE {k + 1} at theta = 0 (the seed's 'linearisation')",
+            f"Equation {k + 1} en theta = 0",
+            (dd, lin),
+        )
     return dv
 
 
@@ -377,9 +501,13 @@ def imu_expressions() -> tuple[sp.Expr, ...]:
     At rest ``f_fwd = -g sin(theta)``: the robot's ``thetames = -accel_y`` is
     ``-f_fwd / g``, and the body's own acceleration enters it as physics, not noise.
     """
-    pos = sp.Matrix([x_m + h_imu * sp.sin(theta) * sp.cos(psi),
-                     y_m + h_imu * sp.sin(theta) * sp.sin(psi),
-                     R + h_imu * sp.cos(theta)])  # fmt: skip
+    pos = sp.Matrix(
+        [
+            x_m + h_imu * sp.sin(theta) * sp.cos(psi),
+            y_m + h_imu * sp.sin(theta) * sp.sin(psi),
+            R + h_imu * sp.cos(theta),
+        ]
+    )
     vel_sub = {D(x_m): R * D(theta_m) * sp.cos(psi), D(y_m): R * D(theta_m) * sp.sin(psi)}
     vel = pos.diff(t).subs(vel_sub)
     accel = vel.diff(t).subs(vel_sub)
@@ -391,10 +519,19 @@ def imu_expressions() -> tuple[sp.Expr, ...]:
     _, _, ps_, tm_, th_, vm_, om_, xi_ = STATE_SYMBOLS
     dvm, dom, dxi = DERIVATIVE_SYMBOLS[5:]
     to_state = {
-        D(theta_m, 2): dvm / R, D(theta, 2): dom, D(psi, 2): dxi,
-        D(theta_m): vm_ / R, D(theta): om_, D(psi): xi_,
-    }  # fmt: skip
-    outs = (spec.dot(e_fwd), spec.dot(e_up), spec.dot(e_lat), body_rate.dot(e_lat),
-            body_rate.dot(e_up))  # fmt: skip
+        D(theta_m, 2): dvm / R,
+        D(theta, 2): dom,
+        D(psi, 2): dxi,
+        D(theta_m): vm_ / R,
+        D(theta): om_,
+        D(psi): xi_,
+    }
+    outs = (
+        spec.dot(e_fwd),
+        spec.dot(e_up),
+        spec.dot(e_lat),
+        body_rate.dot(e_lat),
+        body_rate.dot(e_up),
+    )
     plain = {theta: th_, psi: ps_, theta_m: tm_}
     return tuple(sp.simplify(sp.expand(o.subs(to_state)).subs(plain)) for o in outs)
