@@ -1,0 +1,382 @@
+"""The cockpit channel ``/twin``, version 1: validation of every message, both directions.
+
+``docs/protocol.md`` is the specification; ``web/src/protocol.ts`` mirrors this module in
+the browser. Client messages are parsed into a :class:`ClientCommand` (or refused with a
+:class:`SchemaError` whose text goes back to the client in an ``error`` message); server
+messages are built by :func:`hello`, :func:`state`, :func:`ack`, :func:`error`,
+:func:`event` and can be checked with :func:`validate_server_message` (the tests check
+every message the server sends).
+
+Conventions of the channel: SI units and the model's signs (angles in rad, ``psi`` and
+``xi`` > 0 turning left), except the ``drive`` command, whose ``vref`` is in cm/s and
+``xiref`` in deg/s (still > 0 turning left), as a joystick gives them.
+
+>>> parse_client_message('{"v": 1, "type": "push", "direction": "back", "force": 3}')
+ClientCommand(type='push', args={'direction': 'back', 'force': 3.0, 'duration': 0.1})
+>>> parse_client_message('{"v": 1, "type": "fly"}')
+Traceback (most recent call last):
+...
+geeros.server.schema.SchemaError: unknown message type 'fly'
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from geeros.errors import GeerosInputError
+
+VERSION = 1
+
+EVENT_NAMES = ("start", "fall", "reset", "pause", "resume", "replay_end")
+GAIN_NAMES = ("Kp2", "Ki2", "Kpxi2", "Kixi2")
+
+#: Limits of the client commands (docs/protocol.md).
+DRIVE_VREF_CMPS = 50.0
+DRIVE_XIREF_DEGPS = 360.0
+PUSH_FORCE_N = (0.0, 20.0)
+PUSH_DURATION_S = (0.0, 1.0)
+PUSH_DURATION_DEFAULT_S = 0.1
+PUSH_HEIGHT_M = (0.0, 1.0)
+GAIN_RANGE = (0.0, 5.0)
+
+STATE_NUMBER_FIELDS = (
+    "t", "x_m", "y_m", "psi", "theta_m", "theta", "v_m", "omega", "xi", "theta_est",
+    "vref", "xiref", "V_RD", "V_RG",
+)  # fmt: skip
+STATE_BOOL_FIELDS = ("running", "fallen", "paused", "replaying", "recording")
+STATE_COUNTER_FIELDS = ("missed", "ticks")
+
+
+class SchemaError(GeerosInputError):
+    """A ``/twin`` message that does not follow the version 1 schema.
+
+    Attributes
+    ----------
+    request : str or None
+        The message's ``type`` when it had a readable one.
+    """
+
+    def __init__(self, message: str, request: str | None = None) -> None:
+        super().__init__(message)
+        self.request = request
+
+
+@dataclass(frozen=True)
+class ClientCommand:
+    """One valid client message: its ``type`` and its fields (defaults filled in)."""
+
+    type: str
+    args: dict[str, Any]
+
+
+# ------------------------------------------------------------------ field checkers
+
+
+def _finite(obj: Mapping[str, Any], key: str, lo: float = -math.inf, hi: float = math.inf) -> float:
+    value = obj.get(key)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SchemaError(f"field {key!r} must be a number, got {_describe(value)}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise SchemaError(f"field {key!r} must be finite, got {number}")
+    if not lo <= number <= hi:
+        raise SchemaError(f"field {key!r} = {number:g} is outside [{lo:g}, {hi:g}]")
+    return number
+
+
+def _bool(obj: Mapping[str, Any], key: str) -> bool:
+    value = obj.get(key)
+    if not isinstance(value, bool):
+        raise SchemaError(f"field {key!r} must be true or false, got {_describe(value)}")
+    return value
+
+
+def _str(obj: Mapping[str, Any], key: str, choices: tuple[str, ...] | None = None) -> str:
+    value = obj.get(key)
+    if not isinstance(value, str) or not value:
+        raise SchemaError(f"field {key!r} must be a non-empty string, got {_describe(value)}")
+    if choices is not None and value not in choices:
+        raise SchemaError(f"field {key!r} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def _counter(obj: Mapping[str, Any], key: str) -> int:
+    value = obj.get(key)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise SchemaError(f"field {key!r} must be a non-negative integer, got {_describe(value)}")
+    return value
+
+
+def _str_list(obj: Mapping[str, Any], key: str) -> list[str]:
+    value = obj.get(key)
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise SchemaError(f"field {key!r} must be a list of strings, got {_describe(value)}")
+    return value
+
+
+def _describe(value: object) -> str:
+    if value is None:
+        return "nothing"
+    text = (
+        json.dumps(value) if isinstance(value, str | int | float | bool) else type(value).__name__
+    )
+    return text if len(text) <= 40 else text[:40] + "..."
+
+
+def _only(obj: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
+    extra = sorted(set(obj) - {"v", "type", *allowed})
+    if extra:
+        raise SchemaError(f"unknown field(s) {', '.join(map(repr, extra))}")
+
+
+# ------------------------------------------------------------------ client -> server
+
+
+def _no_fields(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ())
+    return {}
+
+
+def _pause(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ("paused",))
+    return {"paused": _bool(obj, "paused")}
+
+
+def _drive(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ("vref", "xiref"))
+    return {
+        "vref": _finite(obj, "vref", -DRIVE_VREF_CMPS, DRIVE_VREF_CMPS),
+        "xiref": _finite(obj, "xiref", -DRIVE_XIREF_DEGPS, DRIVE_XIREF_DEGPS),
+    }
+
+
+def _push(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ("direction", "force", "duration", "height"))
+    args: dict[str, Any] = {
+        "direction": _str(obj, "direction", ("forward", "back")),
+        "force": _finite(obj, "force", *PUSH_FORCE_N),
+        "duration": PUSH_DURATION_DEFAULT_S,
+    }
+    if "duration" in obj:
+        args["duration"] = _finite(obj, "duration", *PUSH_DURATION_S)
+    if "height" in obj:
+        args["height"] = _finite(obj, "height", *PUSH_HEIGHT_M)
+    return args
+
+
+def _gains(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, GAIN_NAMES)
+    args = {name: _finite(obj, name, *GAIN_RANGE) for name in GAIN_NAMES if name in obj}
+    if not args:
+        raise SchemaError(f"a gains message needs at least one of {', '.join(GAIN_NAMES)}")
+    return args
+
+
+def _named(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ("name",))
+    return {"name": _str(obj, "name")}
+
+
+def _record(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ("action",))
+    return {"action": _str(obj, "action", ("start", "stop"))}
+
+
+def _replay(obj: Mapping[str, Any]) -> dict[str, Any]:
+    _only(obj, ("path",))
+    return {"path": _str(obj, "path")}
+
+
+CLIENT_TYPES: dict[str, Callable[[Mapping[str, Any]], dict[str, Any]]] = {
+    "start": _no_fields,
+    "reset": _no_fields,
+    "pause": _pause,
+    "drive": _drive,
+    "push": _push,
+    "gains": _gains,
+    "controller": _named,
+    "preset": _named,
+    "scenario": _named,
+    "record": _record,
+    "replay": _replay,
+}
+
+
+def _reject_constant(name: str) -> float:
+    raise SchemaError(f"non-finite number {name} in the message")
+
+
+def _envelope(text: str | bytes) -> tuple[dict[str, Any], str]:
+    try:
+        obj = json.loads(text, parse_constant=_reject_constant)
+    except SchemaError:
+        raise
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        raise SchemaError("message is not valid JSON") from None
+    return _check_envelope(obj)
+
+
+def _check_envelope(obj: object) -> tuple[dict[str, Any], str]:
+    if not isinstance(obj, dict):
+        raise SchemaError(f"message must be a JSON object, got {_describe(obj)}")
+    kind = obj.get("type")
+    if not isinstance(kind, str):
+        raise SchemaError(f"field 'type' must be a string, got {_describe(kind)}")
+    if obj.get("v") != VERSION or isinstance(obj.get("v"), bool):
+        raise SchemaError(f"unsupported protocol version {_describe(obj.get('v'))}", kind)
+    return obj, kind
+
+
+def parse_client_message(text: str | bytes) -> ClientCommand:
+    """Parse and validate one client -> server text frame.
+
+    Raises
+    ------
+    SchemaError
+        Not JSON, not an object, wrong ``v``, unknown ``type``, unknown, missing,
+        wrongly typed, non-finite or out-of-range fields.
+    """
+    obj, kind = _envelope(text)
+    checker = CLIENT_TYPES.get(kind)
+    if checker is None:
+        raise SchemaError(f"unknown message type {kind[:40]!r}", None)
+    try:
+        return ClientCommand(kind, checker(obj))
+    except SchemaError as exc:
+        raise SchemaError(f"{kind}: {exc}", kind) from None
+
+
+# ------------------------------------------------------------------ server -> client
+
+
+def hello(
+    version: str,
+    controllers: list[str],
+    presets: list[str],
+    scenarios: list[str],
+    controller: str,
+    preset: str,
+) -> dict[str, Any]:
+    """The ``hello`` message sent on connect."""
+    return {
+        "v": VERSION, "type": "hello", "server": "geeros", "version": version,
+        "controllers": list(controllers), "presets": list(presets),
+        "scenarios": list(scenarios), "controller": controller, "preset": preset,
+    }  # fmt: skip
+
+
+def state(fields: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``state`` message from its fields (see ``docs/protocol.md``)."""
+    return {"v": VERSION, "type": "state", **fields}
+
+
+def ack(request: str, detail: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The ``ack`` of an accepted command of type ``request``."""
+    msg: dict[str, Any] = {"v": VERSION, "type": "ack", "request": request}
+    if detail is not None:
+        msg["detail"] = dict(detail)
+    return msg
+
+
+def error(message: str, request: str | None = None) -> dict[str, Any]:
+    """The ``error`` answer to a refused command."""
+    msg: dict[str, Any] = {"v": VERSION, "type": "error", "message": message}
+    if request is not None:
+        msg["request"] = request
+    return msg
+
+
+def event(name: str, t: float) -> dict[str, Any]:
+    """An ``event`` message (``name`` in :data:`EVENT_NAMES`, ``t`` simulated time, s)."""
+    return {"v": VERSION, "type": "event", "name": name, "t": float(t)}
+
+
+def _validate_hello(obj: Mapping[str, Any]) -> None:
+    _only(obj, ("server", "version", "controllers", "presets", "scenarios", "controller",
+                "preset"))  # fmt: skip
+    if obj.get("server") != "geeros":
+        raise SchemaError("field 'server' must be \"geeros\"")
+    for key in ("version", "controller", "preset"):
+        _str(obj, key)
+    for key in ("controllers", "presets", "scenarios"):
+        _str_list(obj, key)
+
+
+def _validate_state(obj: Mapping[str, Any]) -> None:
+    _only(obj, (*STATE_NUMBER_FIELDS, *STATE_BOOL_FIELDS, *STATE_COUNTER_FIELDS, "gains",
+                "controller", "preset"))  # fmt: skip
+    for key in STATE_NUMBER_FIELDS:
+        _finite(obj, key)
+    for key in STATE_BOOL_FIELDS:
+        _bool(obj, key)
+    for key in STATE_COUNTER_FIELDS:
+        _counter(obj, key)
+    gains = obj.get("gains")
+    if not isinstance(gains, dict) or set(gains) != set(GAIN_NAMES):
+        raise SchemaError(f"field 'gains' must be an object with {', '.join(GAIN_NAMES)}")
+    for name in GAIN_NAMES:
+        _finite(gains, name)
+    _str(obj, "controller")
+    _str(obj, "preset")
+
+
+def _validate_ack(obj: Mapping[str, Any]) -> None:
+    _only(obj, ("request", "detail"))
+    _str(obj, "request")
+    if "detail" in obj and not isinstance(obj["detail"], dict):
+        raise SchemaError("field 'detail' must be an object")
+
+
+def _validate_error(obj: Mapping[str, Any]) -> None:
+    _only(obj, ("message", "request"))
+    _str(obj, "message")
+    if "request" in obj:
+        _str(obj, "request")
+
+
+def _validate_event(obj: Mapping[str, Any]) -> None:
+    _only(obj, ("name", "t"))
+    _str(obj, "name", EVENT_NAMES)
+    _finite(obj, "t")
+
+
+SERVER_TYPES: dict[str, Callable[[Mapping[str, Any]], None]] = {
+    "hello": _validate_hello,
+    "state": _validate_state,
+    "ack": _validate_ack,
+    "error": _validate_error,
+    "event": _validate_event,
+}
+
+
+def validate_server_message(obj: object) -> dict[str, Any]:
+    """Check a server -> client message (decoded JSON) against the schema.
+
+    Returns
+    -------
+    dict
+        The message itself.
+
+    Raises
+    ------
+    SchemaError
+        On any deviation from ``docs/protocol.md``, extra fields included.
+    """
+    msg, kind = _check_envelope(obj)
+    checker = SERVER_TYPES.get(kind)
+    if checker is None:
+        raise SchemaError(f"unknown server message type {kind[:40]!r}")
+    try:
+        checker(msg)
+    except SchemaError as exc:
+        raise SchemaError(f"{kind}: {exc}", kind) from None
+    return msg
+
+
+def encode(msg: Mapping[str, Any]) -> str:
+    """The text frame of a server message (compact JSON, no NaN allowed)."""
+    return json.dumps(msg, separators=(",", ":"), allow_nan=False)
