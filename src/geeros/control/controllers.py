@@ -1,0 +1,210 @@
+"""Controllers behind one interface (:class:`geeros.control.base.Controller`).
+
+* :class:`StockController`: the law of the robot's program Geeros.py, written as it is
+  there (PI blocks, gains, multipliers, mixing, the program's yaw sign).
+* :class:`StateFeedbackController`: ``V_x = -K_b [theta_est, v, omega, eta_v]``,
+  ``V_psi = -K_y [xi, eta_xi]`` with the integrators ``eta_v += dt (v - vxref)``,
+  ``eta_xi += dt (xi - xiref)`` (``docs/architecture.md``); LQR and pole placement.
+* :func:`make_controller`: the registry, ``"stock"``, ``"lqr"``, ``"place"``.
+
+To plug in your own: any object with ``name``, ``reset(n)`` and
+``step(meas, ref, dt) -> (N, 2)`` volts ``[V_RD, V_RG]`` (see ``geeros.control.base``).
+Optionally ``reset_robots(mask)`` (restart some robots of a batch) and
+``set_gain_multipliers(**m)`` (the program's remote multipliers).
+
+>>> import numpy as np
+>>> from geeros.control.base import Measurements, References
+>>> c = StockController()
+>>> c.reset(1)
+>>> z = np.zeros(1)
+>>> meas = Measurements(0.0, z, z, z, z, z, z, z, z, np.array([0.01]), z)
+>>> c.step(meas, References(z, z), 0.01).round(3).tolist()  # V_x = -Kiomega * theta
+[[0.233, 0.233]]
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from geeros.control.base import Measurements, References
+from geeros.errors import GeerosInputError
+
+#: Gains of Geeros.py v3.1.
+STOCK_GAINS: dict[str, float] = {
+    "Kpvx": -15.3, "Kivx": -6.8, "Kpomega": -1.87, "Kiomega": -23.3, "Kpxi": 0.0, "Kixi": 2.14,
+}  # fmt: skip
+#: The stock law as state feedback (architecture doc): K_b = [Kiomega, Kpvx, Kpomega, Kivx].
+STOCK_K_B = np.array([-23.3, -15.3, -1.87, -6.8])
+STOCK_K_Y = np.array([0.0, 2.14])
+MULTIPLIERS = ("Kp2", "Ki2", "Kpxi2", "Kixi2")
+
+
+def _per_robot(value: Any, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(value, float)
+    if arr.ndim == 0 or arr.shape == (n,):
+        out = np.broadcast_to(arr, (n,)).copy()
+    else:
+        raise GeerosInputError(f"{name} must be a number or have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(out)):
+        raise GeerosInputError(f"{name} must be finite")
+    return out
+
+
+class _Multipliers:
+    """The program's remote gain multipliers Kp2, Ki2 (speed), Kpxi2, Kixi2 (yaw), default 1."""
+
+    n: int
+    mult: dict[str, np.ndarray]
+
+    def _init_multipliers(self, n: int, keep: bool = True) -> None:
+        old = getattr(self, "mult", {})
+        self.mult = {k: (old[k] if keep and k in old and old[k].shape == (n,) else np.ones(n))
+                     for k in MULTIPLIERS}  # fmt: skip
+
+    def set_gain_multipliers(self, **values: Any) -> None:
+        """Set some of ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2`` (numbers or ``(N,)`` arrays)."""
+        for k, v in values.items():
+            if k not in MULTIPLIERS:
+                raise TypeError(f"unknown gain multiplier {k!r}; known: {', '.join(MULTIPLIERS)}")
+            self.mult[k] = _per_robot(v, self.n, k)
+
+
+class StockController(_Multipliers):
+    """The robot's program's control law, exactly as Geeros.py writes it.
+
+    ``V_x = Kpvx Kp2 (0 vxref - vx) + I_v + Kpomega (0 - omega) + Kiomega (0 - thetaest)``,
+    ``I_v += Kivx Ki2 dt2 (vxref - vx)``; yaw in the program's sign (``xi_p = -xi``):
+    ``xi_cmd = Kpxi Kpxi2 (xiref_p - xi_p) + I_xi``, ``I_xi += Kixi Kixi2 dt2 (xiref_p - xi_p)``;
+    mixing ``right = vx_cmd + tilt_cmd - xi_cmd``, ``left = vx_cmd + tilt_cmd + xi_cmd``.
+    The integrators are updated after the command is formed, as in the program.
+
+    Parameters
+    ----------
+    gains : dict, optional
+        Any of :data:`STOCK_GAINS` to override (numbers or ``(N,)`` arrays at ``reset``).
+    """
+
+    name = "stock"
+
+    def __init__(self, gains: dict[str, Any] | None = None) -> None:
+        unknown = set(gains or {}) - set(STOCK_GAINS)
+        if unknown:
+            raise TypeError(
+                f"unknown stock gain(s) {sorted(unknown)}; known: {', '.join(STOCK_GAINS)}"
+            )
+        self.gains_in = {**STOCK_GAINS, **(gains or {})}
+        self.n = 0
+        self.reset(1)
+
+    def reset(self, n: int) -> None:
+        self.n = n
+        self.g = {k: _per_robot(v, n, k) for k, v in self.gains_in.items()}
+        self._init_multipliers(n)
+        self.I_v = np.zeros(n)
+        self.I_xi = np.zeros(n)
+
+    def reset_robots(self, mask: np.ndarray) -> None:
+        self.I_v[mask] = 0.0
+        self.I_xi[mask] = 0.0
+
+    def step(self, meas: Measurements, ref: References, dt: float | np.ndarray) -> np.ndarray:
+        g, m = self.g, self.mult
+        vx, vxref = meas.vx, ref.vxref
+        vx_cmd = g["Kpvx"] * m["Kp2"] * (0.0 * vxref - vx) + self.I_v
+        tilt_cmd = g["Kpomega"] * (0.0 - meas.omega_est) + g["Kiomega"] * (0.0 - meas.theta_est)
+        e_xi = -ref.xiref - (-meas.xi)  # program's convention: xiref_p - xi_p
+        xi_cmd = g["Kpxi"] * m["Kpxi2"] * e_xi + self.I_xi
+        self.I_v = self.I_v + g["Kivx"] * m["Ki2"] * dt * (vxref - vx)
+        self.I_xi = self.I_xi + g["Kixi"] * m["Kixi2"] * dt * e_xi
+        base = vx_cmd + tilt_cmd
+        return np.stack([base - xi_cmd, base + xi_cmd], axis=1)
+
+
+class StateFeedbackController(_Multipliers):
+    """Augmented state feedback with integral action on speed and yaw rate.
+
+    ``V_x = -K_b @ [theta_est, vx, omega_est, eta_v]``, ``eta_v += dt (vx - vxref)``;
+    ``V_psi = -K_y @ [xi, eta_xi]``, ``eta_xi += dt (xi - xiref)``; ``[V_RD, V_RG] =
+    [V_x + V_psi, V_x - V_psi]`` (eq. 43). The program's multipliers scale the speed terms
+    (``Kp2`` on ``K_b[1]``, ``Ki2`` on ``K_b[3]``) and the yaw terms (``Kpxi2``, ``Kixi2``).
+
+    Parameters
+    ----------
+    K_b : array (4,) or (N, 4)
+        Balance gains (V/rad, V s/m, V s/rad, V/m).
+    K_y : array (2,) or (N, 2)
+        Yaw gains (V s/rad, V/rad).
+    name : str
+        Controller name.
+    """
+
+    def __init__(self, K_b: Any, K_y: Any, name: str = "state-feedback") -> None:
+        self.K_b_in = np.asarray(K_b, float)
+        self.K_y_in = np.asarray(K_y, float)
+        if self.K_b_in.shape[-1:] != (4,) or self.K_y_in.shape[-1:] != (2,):
+            raise GeerosInputError(f"K_b must be (4,) or (N, 4) and K_y (2,) or (N, 2); got "
+                                   f"{self.K_b_in.shape}, {self.K_y_in.shape}")  # fmt: skip
+        if not (np.all(np.isfinite(self.K_b_in)) and np.all(np.isfinite(self.K_y_in))):
+            raise GeerosInputError("state-feedback gains must be finite")
+        self.name = name
+        self.n = 0
+        self.reset(self.K_b_in.shape[0] if self.K_b_in.ndim == 2 else 1)
+
+    def reset(self, n: int) -> None:
+        for K, w in ((self.K_b_in, 4), (self.K_y_in, 2)):
+            if K.ndim == 2 and K.shape[0] != n:
+                raise GeerosInputError(f"gains given for {K.shape[0]} robots, batch has {n}")
+        self.n = n
+        self.K_b = np.broadcast_to(self.K_b_in, (n, 4)).copy()
+        self.K_y = np.broadcast_to(self.K_y_in, (n, 2)).copy()
+        self._init_multipliers(n)
+        self.eta_v = np.zeros(n)
+        self.eta_xi = np.zeros(n)
+
+    def reset_robots(self, mask: np.ndarray) -> None:
+        self.eta_v[mask] = 0.0
+        self.eta_xi[mask] = 0.0
+
+    def step(self, meas: Measurements, ref: References, dt: float | np.ndarray) -> np.ndarray:
+        K, Ky, m = self.K_b, self.K_y, self.mult
+        V_x = -(K[:, 0] * meas.theta_est + K[:, 1] * m["Kp2"] * meas.vx
+                + K[:, 2] * meas.omega_est + K[:, 3] * m["Ki2"] * self.eta_v)  # fmt: skip
+        V_psi = -(Ky[:, 0] * m["Kpxi2"] * meas.xi + Ky[:, 1] * m["Kixi2"] * self.eta_xi)
+        self.eta_v = self.eta_v + dt * (meas.vx - ref.vxref)
+        self.eta_xi = self.eta_xi + dt * (meas.xi - ref.xiref)
+        return np.stack([V_x + V_psi, V_x - V_psi], axis=1)
+
+
+CONTROLLERS = ("stock", "lqr", "place")
+
+
+def make_controller(name: str, params: Any, control_dt: float = 0.01, **options: Any) -> Any:
+    """A controller by name.
+
+    Parameters
+    ----------
+    name : {"stock", "lqr", "place"}
+        ``stock``: the program's law (options: ``gains``); ``lqr``: discrete LQR on the
+        linearised plant (options ``Q``, ``R``, passed to :func:`geeros.control.design.lqr`);
+        ``place``: pole placement (``poles_b``, ``poles_y``, to
+        :func:`geeros.control.design.place`). Designs use ``params`` (one ParameterSet,
+        the nominal robot) and the period ``control_dt`` (s).
+
+    Raises
+    ------
+    GeerosInputError
+        Unknown name or bad option values; ``TypeError`` for unknown options.
+    """
+    if name == "stock":
+        return StockController(**options)
+    if name in ("lqr", "place"):
+        from geeros.control import design  # lazy: written separately, imports heavier tools
+
+        if name == "lqr":
+            d = design.lqr(params, dt=control_dt, **options)
+        else:
+            d = design.place(params, dt=control_dt, **options)
+        return StateFeedbackController(d.K_b, d.K_y, name=name)
+    raise GeerosInputError(f"unknown controller {name!r}; use one of {', '.join(CONTROLLERS)}")

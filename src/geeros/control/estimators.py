@@ -1,0 +1,187 @@
+"""Tilt estimators: the program's complementary filter and a steady-state Kalman filter.
+
+Both take the measurements the program has (``thetames`` in g, used as an angle as the
+program does; the gyro tilt rate; the encoders' ``vx``) and return the tilt estimate
+``theta_est`` (rad) and the tilt-rate estimate ``omega_est`` (rad/s), one per robot.
+
+>>> import numpy as np
+>>> f = ComplementaryFilter(tau=1.0)
+>>> f.reset(1, np.zeros(1))
+>>> for _ in range(500):
+...     th, om = f.update(np.array([0.1]), np.zeros(1), np.zeros(1), np.zeros(1), 0.01)
+>>> round(float(th[0]), 4)  # after 5 tau the estimate has reached the accelerometer's DC
+0.0993
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+import scipy.linalg
+
+from geeros.errors import GeerosInputError
+
+
+class Estimator(Protocol):
+    """What :class:`geeros.control.program.ControlProgram` needs from an estimator."""
+
+    name: str
+
+    def reset(self, n: int, theta0: np.ndarray) -> None:
+        """Start ``n`` robots with tilt estimate ``theta0`` (rad)."""
+        ...
+
+    def reset_robots(self, mask: np.ndarray, theta0: np.ndarray) -> None:
+        """Restart the robots selected by ``mask`` with estimate ``theta0[mask]``."""
+        ...
+
+    def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
+               dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """One tick; ``V_x`` is the input applied over the previous period (V)."""
+        ...
+
+
+class ComplementaryFilter:
+    """Geeros.py's filter, ``thetaest = (tau dt2 omega + dt2 thetames + tau thetaest)/(dt2 + tau)``.
+
+    It is the backward-Euler discretisation of ``tau dthetaest/dt = thetames - thetaest +
+    tau omega``: low-pass on the accelerometer, high-pass on the integrated gyro, DC gain 1
+    from ``thetames``, time constant ``tau`` (1 s in the program). The measured period
+    ``dt2`` is used, as the program does. ``omega_est`` is the gyro itself.
+    """
+
+    name = "complementary"
+
+    def __init__(self, tau: float = 1.0) -> None:
+        if not (np.isfinite(tau) and tau > 0):
+            raise GeerosInputError(f"estimator tau = {tau!r} must be > 0 s")
+        self.tau = float(tau)
+        self.theta = np.zeros(0)
+
+    def reset(self, n: int, theta0: np.ndarray) -> None:
+        self.theta = np.array(np.broadcast_to(theta0, (n,)), float)
+
+    def reset_robots(self, mask: np.ndarray, theta0: np.ndarray) -> None:
+        self.theta = np.where(mask, theta0, self.theta)
+
+    def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
+               dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        tau = self.tau
+        self.theta = (tau * dt2 * gyro + dt2 * thetames + tau * self.theta) / (dt2 + tau)
+        return self.theta, gyro
+
+
+def kalman_gain(
+    A: np.ndarray, C: np.ndarray, Qn: np.ndarray, Rn: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state Kalman gain (filter form) and prior covariance for ``x+ = A x + w``, ``y = C x + v``.
+
+    ``P`` solves the discrete algebraic Riccati equation
+    ``P = A P A' - A P C' (C P C' + Rn)^-1 C P A' + Qn`` and ``K = P C' (C P C' + Rn)^-1``,
+    so that ``x_hat = x_prior + K (y - C x_prior)``.
+    """
+    P = scipy.linalg.solve_discrete_are(A.T, C.T, Qn, Rn)
+    K = P @ C.T @ np.linalg.inv(C @ P @ C.T + Rn)
+    return K, P
+
+
+class KalmanFilter:
+    """Steady-state discrete Kalman filter on the balance block ``[theta, v_m, omega]``.
+
+    Designed on the zero-order-hold discretisation (period ``dt``) of the linearised plant
+    (:func:`geeros.linear.linearize`, upright) with input ``V_x``; measurements
+    ``[thetames (as theta), gyro, vx]``. One design per distinct parameter set in the batch.
+
+    Parameters
+    ----------
+    params : sequence of ParameterSet (one per robot) or a single ParameterSet
+        Parameters of the design model.
+    dt : float
+        Design period, s (the nominal control period).
+    sigma_theta : float
+        Standard deviation of ``thetames`` as a tilt measurement, rad (default 0.02: the
+        body's acceleration in the accelerometer dominates its white noise).
+    sigma_gyro : float
+        Gyro noise, rad/s (default 0.005: filtered white noise plus bias).
+    sigma_vx : float
+        Encoder speed error, m/s (default 0.01: window lag and quantisation).
+    sigma_V : float
+        Process noise as an input voltage error, V (default 0.3: PWM steps, model error).
+    sigma_state : float
+        Small extra process noise on every state (default 1e-4) to keep the design regular.
+    """
+
+    name = "kalman"
+
+    def __init__(self, params: Any, dt: float, sigma_theta: float = 0.02, sigma_gyro: float = 0.005,
+                 sigma_vx: float = 0.01, sigma_V: float = 0.3, sigma_state: float = 1e-4) -> None:  # fmt: skip
+        import control as ct
+
+        from geeros.linear import linearize
+        from geeros.params import ParameterSet
+
+        for name, value in (("sigma_theta", sigma_theta), ("sigma_gyro", sigma_gyro),
+                            ("sigma_vx", sigma_vx), ("sigma_V", sigma_V),
+                            ("sigma_state", sigma_state)):  # fmt: skip
+            if not (np.isfinite(value) and value > 0):
+                raise GeerosInputError(f"estimator {name} = {value!r} must be > 0")
+        plist = [params] if isinstance(params, ParameterSet) else list(params)
+        keys = [tuple(p.as_array()) for p in plist]
+        unique = list(dict.fromkeys(keys))
+        self.index = np.array([unique.index(k) for k in keys])
+        self.C = np.eye(3)
+        Rn = np.diag([sigma_theta**2, sigma_gyro**2, sigma_vx**2])
+        A_list, B_list, K_list = [], [], []
+        for k in unique:
+            p = plist[keys.index(k)]
+            sub = linearize(p).subsystem(("theta", "v_m", "omega"), ("V_x",))
+            d = ct.c2d(sub, dt, method="zoh")
+            Ad, Bd = np.asarray(d.A), np.asarray(d.B)
+            Qn = sigma_V**2 * Bd @ Bd.T + sigma_state**2 * np.eye(3)
+            K, _ = kalman_gain(Ad, self.C, Qn, Rn)
+            A_list.append(Ad)
+            B_list.append(Bd[:, 0])
+            K_list.append(K)
+        self.A = np.array(A_list)[self.index]
+        self.B = np.array(B_list)[self.index]
+        self.K = np.array(K_list)[self.index]
+        self.Qn, self.Rn, self.dt = Qn, Rn, dt
+        self.z = np.zeros((len(plist), 3))
+
+    def reset(self, n: int, theta0: np.ndarray) -> None:
+        if n != self.A.shape[0] and self.A.shape[0] == 1:
+            self.A, self.B, self.K = (np.repeat(m, n, axis=0) for m in (self.A, self.B, self.K))
+        if n != self.A.shape[0]:
+            raise GeerosInputError(f"Kalman filter designed for {self.A.shape[0]} robots, not {n}")
+        self.z = np.zeros((n, 3))
+        self.z[:, 0] = theta0
+
+    def reset_robots(self, mask: np.ndarray, theta0: np.ndarray) -> None:
+        self.z[mask] = 0.0
+        self.z[mask, 0] = np.broadcast_to(theta0, mask.shape)[mask]
+
+    def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
+               dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        prior = np.einsum("nij,nj->ni", self.A, self.z) + self.B * V_x[:, None]
+        y = np.stack([thetames, gyro, vx], axis=1)
+        self.z = prior + np.einsum("nij,nj->ni", self.K, y - prior)
+        return self.z[:, 0], self.z[:, 2]
+
+
+ESTIMATORS = ("complementary", "kalman")
+
+
+def make_estimator(name: str, params: Any, dt: float, **options: Any) -> Estimator:
+    """An estimator by name: ``"complementary"`` (default, ``tau``) or ``"kalman"``.
+
+    Raises
+    ------
+    GeerosInputError
+        Unknown name. ``TypeError`` for unknown options.
+    """
+    if name == "complementary":
+        return ComplementaryFilter(**options)
+    if name == "kalman":
+        return KalmanFilter(params, dt, **options)
+    raise GeerosInputError(f"unknown estimator {name!r}; use one of {', '.join(ESTIMATORS)}")

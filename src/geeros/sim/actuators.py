@@ -1,0 +1,110 @@
+"""Motor drive as on the robot: voltage limit, PWM quantisation, battery.
+
+The program turns a voltage command ``V`` into a PWM duty for the A-Star motor board:
+``pwm = int(400 * V / V_batt)`` saturated to ``+-400`` (``int`` truncates toward zero),
+after limiting ``V`` to ``+-6 V``; it assumes ``V_batt >= 6.4 V`` (the floor used in its
+computation). The motor then sees ``pwm / 400 * V_batt`` with the true battery voltage
+(2S LiPo, 7.4 V nominal). See ``shared/reference/geeros-robot.md``.
+
+>>> import numpy as np
+>>> act = Actuators(ActuatorConfig())
+>>> out = act.apply(np.array([[1.0, -7.0]]), t=0.0)
+>>> out.pwm.tolist(), out.V_applied.round(4).tolist()
+([[54.0, -324.0]], [[0.999, -5.994]])
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from geeros.errors import GeerosInputError
+
+#: PWM full scale of the motor board (counts).
+PWM_FULL_SCALE = 400
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """Actuator effects, each switchable.
+
+    Attributes
+    ----------
+    limit : bool
+        Clip voltage commands to ``+-v_limit`` (the program does).
+    v_limit : float
+        Command limit, V (6 V: the motors' rating, as in the program).
+    pwm : bool
+        Quantise through ``int(400 * V / V_batt)`` saturated to ``+-400``; if false the
+        command (after the limit) is applied exactly.
+    v_batt : float
+        Battery voltage at ``t = 0``, V (7.4 V nominal 2S LiPo).
+    v_batt_floor : float
+        Lowest battery voltage the program's PWM computation uses, V (6.4 V).
+    discharge : float
+        Linear battery discharge rate, V/s (0: constant).
+    """
+
+    limit: bool = True
+    v_limit: float = 6.0
+    pwm: bool = True
+    v_batt: float = 7.4
+    v_batt_floor: float = 6.4
+    discharge: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("v_limit", "v_batt", "v_batt_floor"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise GeerosInputError(
+                    f"actuators.{name} = {value!r} must be a positive number (V)"
+                )
+        if not (np.isfinite(self.discharge) and self.discharge >= 0):
+            raise GeerosInputError(f"actuators.discharge = {self.discharge!r} must be >= 0 (V/s)")
+
+    @classmethod
+    def ideal(cls) -> ActuatorConfig:
+        """No limit, no quantisation: the command is the voltage."""
+        return cls(limit=False, pwm=False)
+
+
+@dataclass
+class ActuatorOutput:
+    """What the drive produced at one tick: arrays ``(N, 2)`` as ``[RD, RG]`` and ``(N,)``."""
+
+    V_applied: np.ndarray
+    pwm: np.ndarray
+    V_batt: np.ndarray
+
+
+class Actuators:
+    """Vectorised motor drive for a batch (stateless apart from the battery clock)."""
+
+    def __init__(self, config: ActuatorConfig) -> None:
+        self.config = config
+
+    def battery(self, t: float) -> float:
+        """True battery voltage at ``t`` (s), V; never below 0."""
+        c = self.config
+        return max(c.v_batt - c.discharge * t, 0.0)
+
+    def apply(self, V_cmd: np.ndarray, t: float) -> ActuatorOutput:
+        """Voltages reaching the motors for commands ``V_cmd`` ``(N, 2)`` at time ``t``."""
+        c = self.config
+        V = np.clip(V_cmd, -c.v_limit, c.v_limit) if c.limit else np.asarray(V_cmd, float)
+        vb = self.battery(t)
+        vb_arr = np.full(V.shape[0], vb)
+        if c.pwm:
+            vb_prog = max(vb, c.v_batt_floor)  # the program assumes V_batt >= 6.4 V
+            # int() truncates toward zero, as the program's Python int() does.
+            pwm = np.clip(np.trunc(PWM_FULL_SCALE * V / vb_prog), -PWM_FULL_SCALE, PWM_FULL_SCALE)
+            applied = pwm / PWM_FULL_SCALE * vb
+        else:
+            pwm = (
+                np.clip(PWM_FULL_SCALE * V / vb, -PWM_FULL_SCALE, PWM_FULL_SCALE)
+                if vb > 0
+                else V * 0
+            )
+            applied = np.clip(V, -vb, vb)
+        return ActuatorOutput(V_applied=applied, pwm=pwm, V_batt=vb_arr)

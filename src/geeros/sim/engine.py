@@ -1,0 +1,600 @@
+"""The closed-loop engine: plant + actuators + sensors + the robot's program, for a batch.
+
+Timing (one control period ``T = control_dt``, default 0.01 s):
+
+1. at the tick ``t_k = k T`` the sensors sample the plant (the accelerometer uses the
+   accelerations ``dx = f(x, u, w)`` at that instant);
+2. the program (:class:`geeros.control.program.ControlProgram`) computes the commands with
+   the measured period ``dt2``; the actuators turn them into PWM and applied voltages;
+3. the plant is integrated over ``[t_k, t_k + T]`` with the inputs held (zero-order hold):
+   fixed-step RK4 in C (``physics_dt``, default 1 ms, one call per period) or SciPy's
+   adaptive ``solve_ivp``. With a computation delay ``d`` (and jitter ``e_k``) the period
+   is split: the previous command for ``d + e_k`` (rounded to the physics step), then the
+   new one.
+
+Jitter: the program wakes ``e_k`` late, ``e_k`` uniform in ``[0, jitter)``; it measures
+``dt2 = T + e_k - e_{k-1}`` and uses it in the filter and integrators. The sensors are
+sampled on the nominal grid and the lateness is modelled as extra latency before the
+command takes effect, so that every robot of a batch shares one time axis.
+
+Batch: every quantity carries the robot index on its leading axis; parameters, initial
+states, gains, multipliers and disturbance sizes may differ per robot. Noise comes from
+one generator per robot (``SeedSequence(seed).spawn(N)``), so a batch gives the same
+signals as one-by-one runs. A robot whose state becomes non-finite is frozen with status
+``"diverged"``; one that reaches the ground (``|theta| >= fall_angle``, 90 deg) is frozen
+with status ``"fell"``; the others continue.
+
+>>> from geeros.sim.sensors import SensorConfig
+>>> res = simulate(SimConfig(duration=1.0, x0=[0, 0, 0, 0, 0.05, 0, 0, 0]))
+>>> res.signals["theta"].shape, str(res.status[0])
+((101, 1), 'ok')
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from geeros.control.estimators import make_estimator
+from geeros.control.program import ControlProgram
+from geeros.errors import GeerosInputError
+from geeros.model import ckernels
+from geeros.model.numeric import _RHS, GeerosModel, params_array, states_of
+from geeros.params import PARAMETER_NAMES, ParameterSet, preset
+from geeros.sim.actuators import ActuatorConfig, Actuators
+from geeros.sim.disturbances import Payload, Push, disturbance_forces
+from geeros.sim.references import CommandTimeout, Profile
+from geeros.sim.result import SIGNAL_UNITS, Event, SimResult
+from geeros.sim.sensors import NoiseSource, SensorConfig, Sensors
+
+#: Above this batch size the tick's derivative and IMU use the NumPy kernels (vectorised)
+#: instead of one C call per robot; the two agree to rounding (``tests/test_kernels.py``).
+C_TICK_MAX_ROBOTS = 32
+
+
+@dataclass
+class SimConfig:
+    """Everything a closed-loop run needs (the scenario file's content, resolved).
+
+    Attributes
+    ----------
+    params : ParameterSet or sequence of ParameterSet
+        Physical parameters, shared or one per robot.
+    n : int or None
+        Number of robots (``None``: from ``params`` or ``x0``, else 1).
+    variant : {"rigid", "inductance"}
+        Plant model variant.
+    duration : float
+        Simulated time, s.
+    physics_dt, control_dt : float
+        RK4 step and control period, s (``control_dt`` a multiple of ``physics_dt``).
+    solver : {"rk4", "adaptive"}
+        Fixed-step RK4 (C) or SciPy ``solve_ivp`` (``method``, ``rtol``, ``atol``).
+    x0 : array (n_x,) or (N, n_x), optional
+        Initial state (default upright at rest).
+    controller : str or Controller
+        ``"stock"``, ``"lqr"``, ``"place"`` or an object with ``reset``/``step``.
+    controller_options, estimator_options : dict
+        Keyword options of :func:`make_controller` and :func:`make_estimator`.
+    estimator : {"complementary", "kalman"}
+        Tilt estimator.
+    sensors, actuators : SensorConfig, ActuatorConfig
+        Sensor and actuator effects.
+    start : {"immediate", "lift", "command"}
+        The program's start logic.
+    delay, jitter : float
+        Computation delay and maximum wake-up lateness, s (``delay + jitter < control_dt``).
+    seed : int
+        Seed of the per-robot noise streams.
+    robot_ids : array (N,), optional
+        Which children of the seed sequence the robots use (default ``0..N-1``).
+    speed, yaw_rate : Profile
+        Set-point profiles in model units (m/s, rad/s > 0 left).
+    pushes, payloads : sequence of Push, Payload
+        Disturbances.
+    multipliers : dict
+        Initial gain multipliers ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2``.
+    command_timeout : float or None
+        Set-points given through :meth:`Simulation.set_references` fall to zero after this
+        long without a new one, s (2 s, the program's); ``None`` disables it.
+    fall_angle : float
+        ``|theta|`` at which the robot lies on the ground and is frozen, rad.
+    backend : {"auto", "c", "numpy"}
+        Plant integrator backend.
+    name : str
+        Scenario name (recorded in the result's meta).
+    """
+
+    params: ParameterSet | Sequence[ParameterSet] = field(default_factory=preset)
+    n: int | None = None
+    variant: str = "rigid"
+    duration: float = 10.0
+    physics_dt: float = 0.001
+    control_dt: float = 0.01
+    solver: str = "rk4"
+    method: str = "RK45"
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    x0: Any = None
+    controller: Any = "stock"
+    controller_options: dict[str, Any] = field(default_factory=dict)
+    estimator: str = "complementary"
+    estimator_options: dict[str, Any] = field(default_factory=dict)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    actuators: ActuatorConfig = field(default_factory=ActuatorConfig)
+    start: str = "immediate"
+    delay: float = 0.0
+    jitter: float = 0.0
+    seed: int = 0
+    robot_ids: Any = None
+    speed: Profile = field(default_factory=Profile)
+    yaw_rate: Profile = field(default_factory=Profile)
+    pushes: Sequence[Push] = ()
+    payloads: Sequence[Payload] = ()
+    multipliers: Mapping[str, Any] = field(default_factory=dict)
+    command_timeout: float | None = 2.0
+    fall_angle: float = math.pi / 2
+    backend: str = "auto"
+    name: str = "custom"
+
+    def with_overrides(self, **changes: Any) -> SimConfig:
+        """A copy with some fields changed (unknown names raise ``TypeError``)."""
+        return replace(self, **changes)
+
+    def robot_count(self) -> int:
+        """The batch size implied by ``n``, ``params`` and ``x0``."""
+        counts = set()
+        if self.n is not None:
+            counts.add(int(self.n))
+        if not isinstance(self.params, ParameterSet):
+            counts.add(len(self.params))
+        if self.x0 is not None and np.ndim(self.x0) == 2:
+            counts.add(int(np.shape(self.x0)[0]))
+        if len(counts) > 1:
+            raise GeerosInputError(
+                f"inconsistent batch sizes from n, params and x0: {sorted(counts)}"
+            )
+        n = counts.pop() if counts else 1
+        if n < 1:
+            raise GeerosInputError(f"the batch needs at least one robot, got n = {n}")
+        return n
+
+
+class _TickKernels:
+    """Derivative and IMU at the tick: one C call per robot for small batches, else NumPy."""
+
+    def __init__(self, model: GeerosModel, n: int) -> None:
+        self.model = model
+        self.n = n
+        self.nx = model.n_x
+        lib = ckernels.load() if model.backend == "c" else None
+        self.use_c = lib is not None and n <= C_TICK_MAX_ROBOTS
+        if self.use_c:
+            assert lib is not None
+            vp = ctypes.c_void_p
+            rhs_proto = ctypes.CFUNCTYPE(None, vp, vp, vp, vp, vp)
+            name = "geeros_rigid_rhs" if model.variant == "rigid" else "geeros_inductance_rhs"
+            self._rhs = rhs_proto(ctypes.cast(getattr(lib, name), vp).value)
+            self._imu = rhs_proto(ctypes.cast(lib.geeros_imu, vp).value)
+            self.x = np.zeros((n, self.nx))
+            self.u = np.zeros((n, 2))
+            self.w = np.zeros((n, 3))
+            self.p = np.zeros((n, len(PARAMETER_NAMES)))
+            self.h = np.zeros(n)
+            self.dx = np.zeros((n, self.nx))
+            self.out = np.zeros((n, 5))
+            self._ptr = {
+                k: getattr(self, k).ctypes.data for k in ("x", "u", "w", "p", "h", "dx", "out")
+            }
+
+    def derivative_and_imu(self, x: np.ndarray, u: np.ndarray, w: np.ndarray, p: np.ndarray,
+                           h: np.ndarray, need_imu: bool) -> np.ndarray | None:  # fmt: skip
+        """IMU outputs ``(N, 5)`` at the tick (``None`` if not needed)."""
+        if not need_imu:
+            return None
+        if not self.use_c:
+            dx = _RHS[self.model.variant](x, u, w, p)
+            return self.model.imu(x, dx, h)
+        self.x[...] = x
+        self.u[...] = u
+        self.w[...] = w
+        self.p[...] = p
+        self.h[...] = h
+        P = self._ptr
+        sx, sp, s5 = 8 * self.nx, 8 * len(PARAMETER_NAMES), 8 * 5
+        for i in range(self.n):
+            self._rhs(P["x"] + i * sx, P["u"] + i * 16, P["w"] + i * 24, P["p"] + i * sp,
+                      P["dx"] + i * sx)  # fmt: skip
+            self._imu(P["x"] + i * sx, P["dx"] + i * sx, P["p"] + i * sp, P["h"] + i * 8,
+                      P["out"] + i * s5)  # fmt: skip
+        return self.out.copy()
+
+
+def _check_config(c: SimConfig) -> tuple[int, int]:
+    """Validate timing fields; returns (substeps per period, ticks)."""
+    for name in ("duration", "physics_dt", "control_dt"):
+        v = getattr(c, name)
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, int | float)
+            or not (math.isfinite(v) and v > 0)
+        ):
+            raise GeerosInputError(f"{name} = {v!r} must be a positive number of seconds")
+    nsub = round(c.control_dt / c.physics_dt)
+    if nsub < 1 or abs(nsub * c.physics_dt - c.control_dt) > 1e-9 * c.control_dt:
+        raise GeerosInputError(f"control_dt = {c.control_dt} must be a whole multiple of "
+                               f"physics_dt = {c.physics_dt}")  # fmt: skip
+    for name in ("delay", "jitter"):
+        v = getattr(c, name)
+        if not (math.isfinite(v) and v >= 0):
+            raise GeerosInputError(f"{name} = {v!r} must be >= 0 s")
+    if c.delay + c.jitter >= c.control_dt:
+        raise GeerosInputError(f"delay + jitter = {c.delay + c.jitter} s must be shorter than "
+                               f"the control period {c.control_dt} s")  # fmt: skip
+    if c.solver not in ("rk4", "adaptive"):
+        raise GeerosInputError(f"unknown solver {c.solver!r}; use 'rk4' or 'adaptive'")
+    if c.variant not in ("rigid", "inductance"):
+        raise GeerosInputError(f"unknown model variant {c.variant!r}; use 'rigid' or 'inductance'")
+    ticks = round(c.duration / c.control_dt)
+    return nsub, ticks
+
+
+class Simulation:
+    """Step-wise closed loop of a batch (the real-time twin drives this one tick at a time).
+
+    Parameters
+    ----------
+    config : SimConfig
+        The run's configuration.
+
+    Notes
+    -----
+    :meth:`step` advances one control period and returns the tick's signals as a dict of
+    ``(N,)`` arrays (names of :data:`geeros.sim.result.SIGNAL_UNITS`) plus ``t`` (float,
+    s), ``running`` and ``fallen`` (bool arrays). Set-points come from the profiles of the
+    configuration until :meth:`set_references` is called; from then on from the commands,
+    which fall to zero ``command_timeout`` s after the last one, as on the robot.
+    """
+
+    def __init__(self, config: SimConfig) -> None:
+        self.config = config
+        self.nsub, self.n_ticks = _check_config(config)
+        self.n = config.robot_count()
+        n = self.n
+        params = config.params
+        self.params_list: list[ParameterSet] = (
+            [params] * n if isinstance(params, ParameterSet) else list(params)
+        )
+        self.p0 = np.ascontiguousarray(
+            np.broadcast_to(params_array(params), (n, len(PARAMETER_NAMES)))
+        )
+        self.model = GeerosModel(self.p0.copy(), variant=config.variant,  # type: ignore[arg-type]
+                                 backend=config.backend)  # fmt: skip
+        self.n_x = self.model.n_x
+        x0 = np.zeros(self.n_x) if config.x0 is None else np.asarray(config.x0, float)
+        if x0.shape[-1] != self.n_x or x0.ndim > 2:
+            raise GeerosInputError(
+                f"x0 must have {self.n_x} states ({config.variant}), got shape {x0.shape}"
+            )
+        self.x0 = np.ascontiguousarray(np.broadcast_to(x0, (n, self.n_x)), dtype=float)
+        self._kernels = _TickKernels(self.model, n)
+        self.actuators = Actuators(config.actuators)
+        self.state_names = tuple(s.name for s in states_of(config.variant))  # type: ignore[arg-type]
+        self.reset()
+
+    # -- construction of the per-run objects ---------------------------------------------
+    def _make_program(self) -> ControlProgram:
+        c = self.config
+        if isinstance(c.controller, str):
+            from geeros.control.controllers import make_controller
+
+            nominal = self.params_list[0]
+            ctrl = make_controller(
+                c.controller, nominal, control_dt=c.control_dt, **c.controller_options
+            )
+        else:
+            if c.controller_options:
+                raise GeerosInputError(
+                    "controller_options apply only to a controller given by name"
+                )
+            ctrl = c.controller
+        est = make_estimator(c.estimator, self.params_list, c.control_dt, **c.estimator_options)
+        prog = ControlProgram(ctrl, est, self.n, start=c.start)
+        if c.multipliers:
+            prog.set_gain_multipliers(**c.multipliers)
+        return prog
+
+    def reset(self) -> None:
+        """Back to ``t = 0``: initial state, fresh noise streams, program at power-on."""
+        c = self.config
+        n = self.n
+        self.k = 0
+        self.x = self.x0.copy()
+        self.p = self.p0.copy()
+        self.model.p = self.p
+        self.noise = NoiseSource(c.seed, n, c.robot_ids)
+        self.sensors = Sensors(c.sensors, self.p, n, c.control_dt, self.noise)
+        if getattr(self, "program", None) is None or not isinstance(c.controller, str):
+            self.program = self._make_program()
+        else:
+            self.program.reset()
+            if c.multipliers:
+                self.program.set_gain_multipliers(**c.multipliers)
+        self.u = np.zeros((n, 2))
+        self.status = np.array(["ok"] * n, dtype=object)
+        self.frozen = np.zeros(n, bool)
+        self.events: list[Event] = []
+        self._pushes: list[Push] = list(c.pushes)
+        self._payloads_pending: list[Payload] = sorted(c.payloads, key=lambda q: q.t)
+        self._payloads_on: list[Payload] = []
+        self._pushes_announced: set[int] = set()
+        self._e_prev = np.zeros(n)
+        self._commands: CommandTimeout | None = None
+
+    # -- commands (the twin's server uses these) ----------------------------------------
+    @property
+    def t(self) -> float:
+        """Time of the next tick, s."""
+        return self.k * self.config.control_dt
+
+    @property
+    def running(self) -> np.ndarray:
+        """Whether each robot's control is on, ``(N,)`` bool."""
+        return self.program.running.copy()
+
+    @property
+    def fallen(self) -> np.ndarray:
+        """Whether each robot has fallen (program's stop or on the ground), ``(N,)`` bool."""
+        return self.program.fallen | (self.status == "fell")
+
+    def start(self) -> None:
+        """Emulated lift: control starts at the next tick, integrators and estimate reset."""
+        self.program.start()
+
+    def stop(self) -> None:
+        """Control off, motors at 0 V."""
+        self.program.stop()
+
+    def set_references(self, vxref_mps: float, xiref_radps: float) -> None:
+        """New set-points in model units (m/s; rad/s, > 0 turning left), received now."""
+        if not (math.isfinite(vxref_mps) and math.isfinite(xiref_radps)):
+            raise GeerosInputError("set-points must be finite numbers")
+        if self._commands is None:
+            timeout = self.config.command_timeout
+            self._commands = CommandTimeout(timeout if timeout is not None else math.inf)
+        self._commands.command(self.t, float(vxref_mps), float(xiref_radps))
+
+    def push(self, force_N: float, duration_s: float, height_m: float | None = None,
+             direction: str = "forward", lateral_offset_m: float = 0.0) -> None:  # fmt: skip
+        """Push every robot from the next tick on (see :class:`geeros.sim.disturbances.Push`)."""
+        self._pushes.append(
+            Push(self.t, force_N, duration_s, height_m, direction, lateral_offset_m)
+        )
+
+    def add_payload(self, mass_kg: float, height_m: float, offset_m: float = 0.0) -> None:
+        """Put a payload on every robot at the next tick."""
+        self._payloads_pending.append(Payload(self.t, mass_kg, height_m, offset_m))
+
+    def set_gain_multipliers(self, **values: Any) -> None:
+        """The program's remote multipliers ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2``."""
+        self.program.set_gain_multipliers(**values)
+
+    # -- one period ----------------------------------------------------------------------
+    def _references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        if self._commands is not None:
+            v, xi = self._commands.references(t)
+        else:
+            v, xi = self.config.speed(t), self.config.yaw_rate(t)
+        return np.full(self.n, v), np.full(self.n, xi)
+
+    def step(self) -> dict[str, Any]:
+        """Advance one control period; returns the signals of the tick at the old ``t``."""
+        c = self.config
+        T, n = c.control_dt, self.n
+        t = self.t
+        # Payloads put on at this tick change the parameters.
+        while self._payloads_pending and self._payloads_pending[0].t <= t + 1e-12:
+            load = self._payloads_pending.pop(0)
+            self.p = load.apply(self.p)
+            self.model.p = self.p
+            self.sensors.set_params(self.p)
+            self._payloads_on.append(load)
+            self.events += [Event(t, i, "payload", f"{load.mass_kg} kg at {load.height_m} m")
+                            for i in range(n)]  # fmt: skip
+        for j, push in enumerate(self._pushes):
+            if j not in self._pushes_announced and push.overlap(t, t + T) > 0:
+                self._pushes_announced.add(j)
+                self.events += [Event(t, i, "push", f"{push.direction} for {push.duration_s} s")
+                                for i in range(n)]  # fmt: skip
+        x = self.x
+        w = disturbance_forces(self._pushes, self._payloads_on, t, t + T, x[:, 4], self.p)
+        w_arr = np.zeros((n, 3)) if w is None else w
+        sc = self.sensors.config
+        need_imu = not sc.ideal and sc.accel_contamination
+        imu = self._kernels.derivative_and_imu(
+            x, self.u, w_arr, self.p, self.sensors.h_imu, need_imu
+        )
+        if imu is None:
+            imu = np.column_stack([-self.sensors.g * np.sin(x[:, 4]), np.zeros(n), np.zeros(n),
+                                   x[:, 6], np.zeros(n)])  # fmt: skip
+        r = self.sensors.measure(x, imu)
+        # Timing: lateness e_k of this tick, measured period dt2
+        if c.jitter > 0:
+            e = c.jitter * NoiseSource.uniform(self.noise._block[:, self.noise._k - 1, 2])
+            dt2: np.ndarray | float = T + e - self._e_prev
+            self._e_prev = e
+        else:
+            e = None
+            dt2 = T
+        vxref, xiref = self._references(t)
+        out = self.program.tick(t, r.thetames, r.gyro, r.omega_RD, r.omega_RG, r.vx, r.xi,
+                                r.theta_m, r.psi, vxref, xiref, dt2)  # fmt: skip
+        act = self.actuators.apply(out.V_cmd, t)
+        self.program.note_applied(act.V_applied)
+        for i in np.flatnonzero(out.started):
+            self.events.append(Event(t, int(i), "start", ""))
+            if self.status[i] == "fell" and not self.frozen[i]:
+                self.status[i] = "ok"
+        for i in np.flatnonzero(out.fell):
+            self.events.append(Event(t, int(i), "fall", "|thetames| >= 1 g: control stopped"))
+            self.status[i] = "fell"
+        record: dict[str, Any] = {"t": t}
+        for j, name in enumerate(self.state_names):
+            record[name] = x[:, j].copy()
+        record.update(thetames=r.thetames, gyro=r.gyro, omega_RD=r.omega_RD, omega_RG=r.omega_RG,
+                      vx_meas=r.vx, xi_meas=r.xi, theta_est=np.array(out.theta_est, copy=True),
+                      dt2=np.broadcast_to(dt2, (n,)).copy(),
+                      V_RD_cmd=out.V_cmd[:, 0], V_RG_cmd=out.V_cmd[:, 1],
+                      V_RD=act.V_applied[:, 0], V_RG=act.V_applied[:, 1],
+                      pwm_RD=act.pwm[:, 0], pwm_RG=act.pwm[:, 1], V_batt=act.V_batt,
+                      vxref=vxref, xiref=xiref,
+                      running=self.program.running.astype(float),
+                      fallen=self.fallen.copy())  # fmt: skip
+        self._integrate(act.V_applied, w, e)
+        self.k += 1
+        return record
+
+    def _integrate(self, u_new: np.ndarray, w: np.ndarray | None, e: np.ndarray | None) -> None:
+        c = self.config
+        h, nsub = c.physics_dt, self.nsub
+        x_old = self.x
+        if c.delay == 0.0 and e is None:
+            split = None
+        else:
+            lat = c.delay + (0.0 if e is None else e)
+            split = np.clip(np.rint(np.broadcast_to(lat, (self.n,)) / h).astype(int), 0, nsub)
+        if c.solver == "adaptive":
+            x = self._integrate_adaptive(x_old, u_new, w, split)
+        elif split is None:
+            x = self.model.step(x_old, u_new, h, nsub, w)
+        else:
+            x = x_old.copy()
+            for s in np.unique(split):
+                sel = split == s
+                xs, us, ws = x[sel], self.u[sel], None if w is None else w[sel]
+                model = self.model if sel.all() else GeerosModel(self.p[sel], c.variant,  # type: ignore[arg-type]
+                                                                  c.backend)  # fmt: skip
+                if s > 0:
+                    xs = model.step(xs, us, h, int(s), ws)
+                if s < nsub:
+                    xs = model.step(xs, u_new[sel], h, int(nsub - s), ws)
+                x[sel] = xs
+        self.u = u_new
+        self._check(x_old, x)
+
+    def _integrate_adaptive(self, x_old: np.ndarray, u_new: np.ndarray, w: np.ndarray | None,
+                            split: np.ndarray | None) -> np.ndarray:  # fmt: skip
+        from scipy.integrate import solve_ivp
+
+        c = self.config
+        rhs = _RHS[c.variant]
+        T = c.control_dt
+        x = x_old.copy()
+        for i in range(self.n):
+            if self.frozen[i]:
+                continue
+            wi = np.zeros(3) if w is None else w[i]
+            pi = self.p[i]
+            t_split = 0.0 if split is None else float(split[i]) * c.physics_dt
+            xi = x[i]
+            for (t0, t1), ui in (((0.0, t_split), self.u[i]), ((t_split, T), u_new[i])):
+                if t1 <= t0:
+                    continue
+
+                def f(_t: float, y: np.ndarray, ui: np.ndarray = ui) -> np.ndarray:
+                    return rhs(y, ui, wi, pi)
+
+                sol = solve_ivp(f, (t0, t1), xi, method=c.method, rtol=c.rtol, atol=c.atol)
+                xi = sol.y[:, -1] if sol.success else np.full_like(xi, np.nan)
+            x[i] = xi
+        return x
+
+    def _check(self, x_old: np.ndarray, x: np.ndarray) -> None:
+        """Freeze robots that diverged or lie on the ground; keep frozen ones frozen."""
+        t_end = self.t + self.config.control_dt
+        if self.frozen.any():
+            x[self.frozen] = x_old[self.frozen]
+        bad = ~np.all(np.isfinite(x), axis=1) & ~self.frozen
+        for i in np.flatnonzero(bad):
+            x[i] = x_old[i]
+            self.frozen[i] = True
+            self.status[i] = "diverged"
+            self.events.append(Event(t_end, int(i), "diverged", "non-finite state: frozen"))
+        ground = (np.abs(x[:, 4]) >= self.config.fall_angle) & ~self.frozen
+        for i in np.flatnonzero(ground):
+            self.frozen[i] = True
+            if self.status[i] != "fell":
+                self.events.append(Event(t_end, int(i), "fall", "on the ground: frozen"))
+            self.status[i] = "fell"
+            self.program.running[i] = False
+            self.program.fallen[i] = True
+        self.x = x
+
+
+def simulate(config: SimConfig | Any, n: int | None = None,
+             progress: Callable[[float], None] | None = None) -> SimResult:  # fmt: skip
+    """Run a whole closed-loop simulation.
+
+    Parameters
+    ----------
+    config : SimConfig or Scenario
+        The run (a :class:`geeros.sim.scenario.Scenario` is converted with ``to_config``).
+    n : int, optional
+        Batch size override (shared parameters and initial state).
+    progress : callable, optional
+        Called with the fraction done (0..1) about every 1 % of the run.
+
+    Returns
+    -------
+    SimResult
+        Signals at the control rate, ``duration / control_dt + 1`` samples.
+    """
+    if not isinstance(config, SimConfig):
+        to_config = getattr(config, "to_config", None)
+        if to_config is None:
+            raise GeerosInputError(
+                f"simulate() needs a SimConfig or a Scenario, got {type(config).__name__}"
+            )
+        config = to_config()
+    if n is not None:
+        config = config.with_overrides(n=n)
+    sim = Simulation(config)
+    K = sim.n_ticks + 1
+    first = sim.step()
+    names = [k for k in first if k not in ("t", "fallen")]
+    data = {k: np.empty((K, sim.n)) for k in names}
+    for k in names:
+        data[k][0] = first[k]
+    every = max(K // 100, 1)
+    for j in range(1, K):
+        rec = sim.step()
+        for k in names:
+            data[k][j] = rec[k]
+        if progress is not None and j % every == 0:
+            progress(j / (K - 1))
+    if progress is not None:
+        progress(1.0)
+    c = sim.config
+    ctrl = (
+        c.controller if isinstance(c.controller, str) else getattr(c.controller, "name", "custom")
+    )
+    meta = {
+        "name": c.name, "seed": c.seed, "controller": ctrl, "estimator": c.estimator,
+        "variant": c.variant, "control_dt": c.control_dt, "physics_dt": c.physics_dt,
+        "solver": c.solver, "duration": c.duration, "v_limit": c.actuators.v_limit,
+        "ideal_sensors": c.sensors.ideal, "start": c.start,
+    }  # fmt: skip
+    return SimResult(
+        t=np.arange(K) * c.control_dt,
+        signals=data,
+        units={k: SIGNAL_UNITS.get(k, "") for k in names},
+        events=sorted(sim.events, key=lambda e: (e.t, e.robot)),
+        status=np.array([str(s) for s in sim.status]),
+        params=sim.params_list,
+        meta=meta,
+    )

@@ -1,0 +1,242 @@
+"""Simulation results: named signals with units, events, per-robot status, metrics, files.
+
+A :class:`SimResult` holds every signal sampled at the control rate, shape
+``(n_samples, N)`` (robot index on the second axis), with its unit. It is computed by
+:func:`geeros.sim.engine.simulate`; plotting lives in :mod:`geeros.report`.
+
+Metric definitions (per robot, :meth:`SimResult.metrics`):
+
+=================== =====================================================================
+``max_tilt_deg``    largest ``|theta|`` after the start of control, deg
+``settling_time_s`` last time ``|theta| > 1 deg`` after the start of control or after the
+                    last disturbance (push or payload), measured from that instant, s;
+                    0 if the tilt never exceeds 1 deg; ``nan`` if the robot fell
+``speed_rms_error`` RMS of ``v_m - vxref`` while running, m/s
+``yaw_rate_rms_error`` RMS of ``xi - xiref`` while running, rad/s
+``peak_voltage``    largest ``|V_RD|``, ``|V_RG|`` applied, V
+``saturation_time_s`` time with a command at the voltage limit or the PWM at +-400, s
+``fell``            whether the robot fell (program's stop-on-fall or on the ground)
+``fall_time_s``     time of the first ``fall`` event, s (``nan`` if none)
+=================== =====================================================================
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Units of the signals the engine records (model conventions, SI unless stated).
+SIGNAL_UNITS: dict[str, str] = {
+    "x_m": "m", "y_m": "m", "psi": "rad", "theta_m": "rad", "theta": "rad", "v_m": "m/s",
+    "omega": "rad/s", "xi": "rad/s", "i_RD": "A", "i_RG": "A",
+    "thetames": "g", "gyro": "rad/s", "omega_RD": "rad/s", "omega_RG": "rad/s",
+    "vx_meas": "m/s", "xi_meas": "rad/s", "theta_est": "rad", "dt2": "s",
+    "V_RD_cmd": "V", "V_RG_cmd": "V", "V_RD": "V", "V_RG": "V",
+    "pwm_RD": "counts", "pwm_RG": "counts", "V_batt": "V",
+    "vxref": "m/s", "xiref": "rad/s", "running": "1",
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened to one robot at one instant.
+
+    Attributes
+    ----------
+    t : float
+        Time, s.
+    robot : int
+        Robot index in the batch.
+    name : str
+        ``"start"``, ``"fall"``, ``"diverged"``, ``"push"``, ``"payload"``, ``"stop"``.
+    detail : str
+        Free text (e.g. ``"|thetames| >= 1 g"``).
+    """
+
+    t: float
+    robot: int
+    name: str
+    detail: str = ""
+
+
+def _atomic_write(path: str | os.PathLike[str], writer: Callable[[str], None]) -> Path:
+    """Call ``writer(tmp_path)`` then move the file into place (nothing half-written)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        writer(tmp)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
+
+
+@dataclass
+class SimResult:
+    """The outcome of a closed-loop run of ``N`` robots.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_samples,)
+        Sample times at the control rate, s.
+    signals : dict of str to ndarray, shape (n_samples, N)
+        Named signals (see :data:`SIGNAL_UNITS`).
+    units : dict of str to str
+        Unit of each signal.
+    events : list of Event
+        Start, fall, push, payload... events, in time order.
+    status : ndarray of str, shape (N,)
+        ``"ok"``, ``"fell"`` or ``"diverged"``.
+    params : list
+        The :class:`~geeros.params.ParameterSet` of each robot (before payloads).
+    meta : dict
+        Configuration summary (scenario name, seed, controller, periods...).
+    """
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    units: dict[str, str]
+    events: list[Event]
+    status: np.ndarray
+    params: list[Any] = field(default_factory=list)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of robots."""
+        return int(self.status.shape[0])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    def robot(self, i: int) -> SimResult:
+        """One robot's result (signals of shape ``(n_samples, 1)``)."""
+        if not -self.n <= i < self.n:
+            raise IndexError(f"robot {i} out of range for a batch of {self.n}")
+        i %= self.n
+        return SimResult(
+            t=self.t,
+            signals={k: v[:, i : i + 1].copy() for k, v in self.signals.items()},
+            units=dict(self.units),
+            events=[Event(e.t, 0, e.name, e.detail) for e in self.events if e.robot == i],
+            status=self.status[i : i + 1].copy(),
+            params=self.params[i : i + 1] if len(self.params) == self.n else list(self.params),
+            meta={**self.meta, "robot": i},
+        )
+
+    def events_named(self, name: str, robot: int | None = None) -> list[Event]:
+        """Events of one kind (optionally of one robot)."""
+        return [e for e in self.events if e.name == name and (robot is None or e.robot == robot)]
+
+    def metrics(self, v_limit: float | None = None) -> list[dict[str, Any]]:
+        """Summary metrics per robot (definitions in the module docstring).
+
+        Parameters
+        ----------
+        v_limit : float, optional
+            Voltage command limit for the saturation time, V (default: ``meta["v_limit"]``
+            or 6 V).
+        """
+        lim = float(v_limit if v_limit is not None else self.meta.get("v_limit", 6.0))
+        dt = float(self.meta.get("control_dt", self.t[1] - self.t[0] if len(self.t) > 1 else 0))
+        out = []
+        theta = self.signals["theta"]
+        running = self.signals["running"] > 0.5
+        for i in range(self.n):
+            starts = [e.t for e in self.events_named("start", i)]
+            t0 = starts[0] if starts else float(self.t[0])
+            falls = [e.t for e in self.events_named("fall", i)]
+            fell = bool(falls) or self.status[i] == "fell"
+            after = self.t >= t0
+            tilt = np.abs(theta[:, i])
+            max_tilt = float(np.degrees(np.max(tilt[after]))) if after.any() else float("nan")
+            disturbances = [
+                e.t for e in self.events if e.robot == i and e.name in ("push", "payload")
+            ]
+            t_ref = max([t0, *disturbances])
+            late = (self.t >= t_ref) & (tilt > np.radians(1.0))
+            if fell:
+                settling = float("nan")
+            elif late.any():
+                settling = float(self.t[late][-1] - t_ref)
+            else:
+                settling = 0.0
+            run = running[:, i]
+            if run.any():
+                ev = self.signals["v_m"][run, i] - self.signals["vxref"][run, i]
+                ex = self.signals["xi"][run, i] - self.signals["xiref"][run, i]
+                speed_rms, yaw_rms = float(np.sqrt(np.mean(ev**2))), float(np.sqrt(np.mean(ex**2)))
+            else:
+                speed_rms = yaw_rms = float("nan")
+            V = np.stack([self.signals["V_RD"][:, i], self.signals["V_RG"][:, i]], axis=1)
+            Vc = np.stack([self.signals["V_RD_cmd"][:, i], self.signals["V_RG_cmd"][:, i]], axis=1)
+            pwm = np.stack([self.signals["pwm_RD"][:, i], self.signals["pwm_RG"][:, i]], axis=1)
+            sat = np.any((np.abs(Vc) >= lim) | (np.abs(pwm) >= 400), axis=1) & run
+            out.append({
+                "max_tilt_deg": max_tilt,
+                "settling_time_s": settling,
+                "speed_rms_error": speed_rms,
+                "yaw_rate_rms_error": yaw_rms,
+                "peak_voltage": float(np.max(np.abs(V))),
+                "saturation_time_s": float(np.count_nonzero(sat) * dt),
+                "fell": fell,
+                "fall_time_s": float(falls[0]) if falls else float("nan"),
+            })  # fmt: skip
+        return out
+
+    def to_csv(self, path: str | os.PathLike[str], robot: int = 0) -> Path:
+        """Write one robot's signals as CSV, time first, header ``name (unit)``; atomic.
+
+        The layout (first column time in s, one column per signal, ``,`` separator) is
+        what the robot's dashboard tool (MyViz) imports.
+        """
+        one = self.robot(robot)
+        names = list(one.signals)
+        header = ",".join(["t (s)", *(f"{n} ({one.units.get(n, '')})" for n in names)])
+        table = np.column_stack([one.t, *(one.signals[n][:, 0] for n in names)])
+
+        def write(tmp: str) -> None:
+            np.savetxt(tmp, table, delimiter=",", header=header, comments="", fmt="%.10g")
+
+        return _atomic_write(path, write)
+
+    def to_parquet(self, path: str | os.PathLike[str]) -> Path:
+        """Write all robots as a long table (``robot``, ``t``, signals...) in Parquet; atomic.
+
+        Units are stored in the schema's field metadata and the events, status and meta in
+        the file metadata (JSON).
+        """
+        import json
+
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        n_s, N = len(self.t), self.n
+        cols: dict[str, np.ndarray] = {
+            "robot": np.repeat(np.arange(N), n_s),
+            "t": np.tile(self.t, N),
+        }
+        for name, arr in self.signals.items():
+            cols[name] = arr.T.reshape(-1)
+        fields = [
+            pa.field("robot", pa.int64()),
+            pa.field("t", pa.float64(), metadata={"unit": "s"}),
+        ]
+        fields += [pa.field(n, pa.float64(), metadata={"unit": self.units.get(n, "")})
+                   for n in self.signals]  # fmt: skip
+        meta = {
+            "events": json.dumps([e.__dict__ for e in self.events]),
+            "status": json.dumps([str(s) for s in self.status]),
+            "meta": json.dumps(self.meta, default=str),
+        }
+        table = pa.Table.from_pydict(cols, schema=pa.schema(fields, metadata=meta))
+        return _atomic_write(path, lambda tmp: pq.write_table(table, tmp))

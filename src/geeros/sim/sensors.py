@@ -1,0 +1,303 @@
+"""The robot's sensors: wheel encoders and the MPU9250's accelerometer and gyro, seeded.
+
+Every effect can be switched off (:class:`SensorConfig`); ``ideal=True`` switches all of
+them off and then means: ``thetames = theta`` exactly (not ``sin(theta)``), gyro
+``= omega``, ``vx = v_m``, ``xi = xi``, wheel speeds the true ones, ``theta_m`` and ``psi``
+exact. This is the "ideal sensors" case of the published closed-loop poles.
+
+Effects modelled (defaults on; figures from ``shared/reference/geeros-robot.md`` and the
+InvenSense MPU-9250 product specification rev. 1.1):
+
+* **Encoders**: 816 counts per wheel revolution (both edges of one channel on the motor
+  shaft, ratio 34); counts are ``floor`` of the angle in counts. The encoder sits on the
+  motor, so it measures the wheel's rotation **relative to the body**
+  (``theta_wheel - theta``), as on the robot (switch ``encoder_relative``).
+  Speed: the program's sliding window, ``omega_wheel = (2 pi / 816) dcounts / (10 dt)``
+  over the last 10 periods (nominal ``dt``, as Geeros.py writes it).
+* **Accelerometer**: ``thetames = -accel_y = -f_fwd / g`` (in g) where ``f_fwd`` is the
+  specific force along the body's forward axis at the IMU height ``h_imu`` (default: the
+  body height ``a``; an assumption, the IMU board sits on the top deck), from
+  :meth:`geeros.model.numeric.GeerosModel.imu`. The body's own acceleration enters it: that
+  is physics, not noise (switch ``accel_contamination``; off gives ``sin(theta)``).
+  Noise density 300 ug/sqrt(Hz) (datasheet, accelerometer noise power spectral density).
+* **Gyro**: ``omega = -gyro_x`` = tilt rate, noise density 0.01 deg/s/sqrt(Hz)
+  (datasheet, rate noise spectral density), plus a constant bias per robot, normal with
+  standard deviation ``gyro_bias_std`` (0.2 deg/s: a residual after the power-on offset;
+  the datasheet's +-5 deg/s is before any calibration; an assumption).
+* **Low-pass**: the on-chip DLPF at its slowest setting, about 5 Hz (datasheet: 5 Hz, delay
+  about 33 ms). Modelled as a first-order filter ``y += (1 - exp(-2 pi f dt)) (u - y)``
+  updated at the control rate (its DC delay ``1/(2 pi 5 Hz) = 32 ms`` matches the
+  datasheet's delay); white noise is added before it with the per-sample standard
+  deviation ``density * sqrt(1 / (2 dt))`` (the Nyquist band of the control rate), so the
+  filtered noise has the density's variance over the filter's noise bandwidth.
+* **Quantisation**: 16-bit registers at +-2 g (1/16384 g) and +-250 deg/s (1/131.072
+  deg/s), with saturation at full scale.
+
+Noise comes from one :class:`numpy.random.Generator` per robot, drawn in blocks of
+:data:`NOISE_BLOCK` ticks, so robot ``i`` sees the same noise alone or in a batch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.special import ndtr
+
+from geeros.errors import GeerosInputError
+from geeros.params import PARAMETER_NAMES
+
+#: Ticks of noise drawn at once per robot (fixed: it defines the random stream layout).
+NOISE_BLOCK = 1024
+#: Noise channels per tick: accelerometer, gyro, timing jitter (as a uniform via ndtr).
+NOISE_CHANNELS = 3
+_I_R, _I_W, _I_A = (PARAMETER_NAMES.index(k) for k in ("R", "W", "a"))
+_G_INDEX = PARAMETER_NAMES.index("g")
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Sensor effects, each switchable; ``ideal=True`` turns them all off.
+
+    Attributes
+    ----------
+    ideal : bool
+        Exact measurements (see module docstring).
+    encoder_quantisation : bool
+        Integer encoder counts.
+    counts_per_rev : int
+        Encoder counts per wheel revolution (816).
+    speed_window : bool
+        The program's sliding-window speed; off gives the exact wheel speed.
+    window : int
+        Window length in control periods (10).
+    encoder_relative : bool
+        Encoders measure the wheel relative to the body (motor-shaft encoder).
+    accel_contamination : bool
+        Body acceleration in the accelerometer reading.
+    h_imu : float or None
+        IMU height above the axle, m (``None``: the body height ``a``).
+    accel_noise : bool
+        Accelerometer white noise.
+    accel_noise_density : float
+        g/sqrt(Hz) (300e-6).
+    gyro_noise : bool
+        Gyro white noise.
+    gyro_noise_density : float
+        deg/s/sqrt(Hz) (0.01).
+    gyro_bias : bool
+        Constant gyro bias per robot.
+    gyro_bias_std : float
+        Standard deviation of the bias over robots, deg/s (0.2).
+    quantisation : bool
+        16-bit IMU registers with full-scale saturation.
+    accel_range_g, gyro_range_dps : float
+        Full scales (2 g, 250 deg/s).
+    lowpass : bool
+        On-chip low-pass filter.
+    lowpass_hz : float
+        Its bandwidth, Hz (5).
+    """
+
+    ideal: bool = False
+    encoder_quantisation: bool = True
+    counts_per_rev: int = 816
+    speed_window: bool = True
+    window: int = 10
+    encoder_relative: bool = True
+    accel_contamination: bool = True
+    h_imu: float | None = None
+    accel_noise: bool = True
+    accel_noise_density: float = 300e-6
+    gyro_noise: bool = True
+    gyro_noise_density: float = 0.01
+    gyro_bias: bool = True
+    gyro_bias_std: float = 0.2
+    quantisation: bool = True
+    accel_range_g: float = 2.0
+    gyro_range_dps: float = 250.0
+    lowpass: bool = True
+    lowpass_hz: float = 5.0
+
+    def __post_init__(self) -> None:
+        if self.ideal:
+            for name in _SWITCHES:
+                object.__setattr__(self, name, False)
+        checks = {
+            "counts_per_rev": self.counts_per_rev >= 1, "window": self.window >= 1,
+            "accel_noise_density": self.accel_noise_density >= 0,
+            "gyro_noise_density": self.gyro_noise_density >= 0,
+            "gyro_bias_std": self.gyro_bias_std >= 0, "accel_range_g": self.accel_range_g > 0,
+            "gyro_range_dps": self.gyro_range_dps > 0, "lowpass_hz": self.lowpass_hz > 0,
+            "h_imu": self.h_imu is None or 0 <= self.h_imu <= 2.0,
+        }  # fmt: skip
+        for name, ok in checks.items():
+            if not ok:
+                raise GeerosInputError(f"sensors.{name} = {getattr(self, name)!r} is out of range")
+        if isinstance(self.window, bool) or not isinstance(self.window, int):
+            raise GeerosInputError(f"sensors.window = {self.window!r} must be an integer")
+
+    def with_switches(self, **switches: bool) -> SensorConfig:
+        """A copy with some effects switched (e.g. ``noise=False`` for all noise)."""
+        if "noise" in switches:
+            flag = switches.pop("noise")
+            switches = {"accel_noise": flag, "gyro_noise": flag, "gyro_bias": flag, **switches}
+        return replace(self, **switches)
+
+
+#: The switchable effects (all False when ``ideal``).
+_SWITCHES = ("encoder_quantisation", "speed_window", "encoder_relative", "accel_contamination",
+             "accel_noise", "gyro_noise", "gyro_bias", "quantisation", "lowpass")  # fmt: skip
+
+
+@dataclass
+class SensorReading:
+    """Measurements at one tick, each ``(N,)``, in model conventions (see base.Measurements)."""
+
+    thetames: np.ndarray
+    gyro: np.ndarray
+    omega_RD: np.ndarray
+    omega_RG: np.ndarray
+    vx: np.ndarray
+    xi: np.ndarray
+    theta_m: np.ndarray
+    psi: np.ndarray
+
+
+class NoiseSource:
+    """Per-robot random streams: ``SeedSequence(seed).spawn(N)``, drawn in fixed blocks.
+
+    Each robot's generator first draws its constant biases, then blocks of
+    ``(NOISE_BLOCK, NOISE_CHANNELS)`` standard normals; robot ``i``'s numbers therefore do
+    not depend on the batch size. ``robot_ids`` lets a batch reproduce given robots of a
+    larger run (robot ``i`` of seed ``s`` is child ``i`` of the seed sequence).
+    """
+
+    def __init__(self, seed: int, n: int, robot_ids: np.ndarray | None = None) -> None:
+        ids = np.arange(n) if robot_ids is None else np.asarray(robot_ids, int)
+        if ids.shape != (n,):
+            raise GeerosInputError(f"robot_ids must have shape ({n},)")
+        children = np.random.SeedSequence(seed).spawn(int(ids.max()) + 1 if n else 0)
+        self._rngs = [np.random.Generator(np.random.PCG64(children[i])) for i in ids]
+        self.bias = np.array([g.standard_normal(2) for g in self._rngs]).reshape(n, 2)
+        self._block = np.empty((n, 0, NOISE_CHANNELS))
+        self._k = 0
+
+    def next(self) -> np.ndarray:
+        """The next tick's standard normals, ``(N, NOISE_CHANNELS)``."""
+        if self._k >= self._block.shape[1]:
+            self._block = np.stack([g.standard_normal((NOISE_BLOCK, NOISE_CHANNELS))
+                                    for g in self._rngs]) if self._rngs else self._block  # fmt: skip
+            self._k = 0
+        z = self._block[:, self._k, :]
+        self._k += 1
+        return z
+
+    @staticmethod
+    def uniform(z: np.ndarray) -> np.ndarray:
+        """Map standard normals to uniforms on (0, 1) (the normal CDF)."""
+        return ndtr(z)
+
+
+class Sensors:
+    """Encoders and IMU for a batch; holds the encoder history and the filters' states."""
+
+    def __init__(self, config: SensorConfig, p: np.ndarray, n: int, control_dt: float,
+                 noise: NoiseSource) -> None:  # fmt: skip
+        self.config = config
+        self.n = n
+        self.dt = float(control_dt)
+        self.noise = noise
+        self.set_params(p)
+        c = config
+        self._alpha = 1.0 - math.exp(-2.0 * math.pi * c.lowpass_hz * self.dt)
+        nyquist = math.sqrt(1.0 / (2.0 * self.dt))
+        self._sd_acc = c.accel_noise_density * nyquist if c.accel_noise else 0.0
+        self._sd_gyro = math.radians(c.gyro_noise_density) * nyquist if c.gyro_noise else 0.0
+        self._bias = (math.radians(c.gyro_bias_std) * noise.bias[:, 1] if c.gyro_bias
+                      else np.zeros(n))  # fmt: skip
+        self._lsb_acc = c.accel_range_g / 32768.0
+        self._lsb_gyro = math.radians(c.gyro_range_dps) / 32768.0
+        self._cpr = c.counts_per_rev / (2.0 * math.pi)
+        self._hist: np.ndarray | None = None
+        self._filt: np.ndarray | None = None
+        self._k = 0
+
+    def set_params(self, p: np.ndarray) -> None:
+        """Use (possibly changed) physical parameters ``(N, 17)`` or ``(17,)``."""
+        p2 = np.broadcast_to(np.asarray(p, float).reshape(-1, len(PARAMETER_NAMES)),
+                             (self.n, len(PARAMETER_NAMES)))  # fmt: skip
+        self.R, self.W, self.g = p2[:, _I_R].copy(), p2[:, _I_W].copy(), p2[:, _G_INDEX].copy()
+        h = self.config.h_imu
+        self.h_imu = p2[:, _I_A].copy() if h is None else np.full(self.n, float(h))
+
+    def reset(self) -> None:
+        """Forget the encoder history and filter states (the next reading re-initialises)."""
+        self._hist = None
+        self._filt = None
+
+    def wheel_angles(self, x: np.ndarray) -> np.ndarray:
+        """Angles the encoders see, ``(N, 2)`` as ``[RD, RG]``, rad (> 0 rolling forward)."""
+        half = self.W / (2.0 * self.R) * x[:, 2]  # right wheel at -W/2 turns more for psi > 0
+        rel = x[:, 4] if self.config.encoder_relative else 0.0
+        return np.stack([x[:, 3] + half - rel, x[:, 3] - half - rel], axis=1)
+
+    def measure(self, x: np.ndarray, imu: np.ndarray) -> SensorReading:
+        """Readings for states ``x`` ``(N, n_x)`` and ideal IMU outputs ``imu`` ``(N, 5)``.
+
+        ``imu`` is :meth:`GeerosModel.imu` at the sensor height (specific force and rates);
+        one call advances the noise stream, the filters and the encoder window by a tick.
+        """
+        c = self.config
+        z = self.noise.next()
+        # Encoders
+        if c.ideal:
+            wheel = np.stack([x[:, 3] + self.W / (2 * self.R) * x[:, 2],
+                              x[:, 3] - self.W / (2 * self.R) * x[:, 2]], axis=1)  # fmt: skip
+            speeds = np.stack([(x[:, 5] + self.W / 2 * x[:, 7]) / self.R,
+                               (x[:, 5] - self.W / 2 * x[:, 7]) / self.R], axis=1)  # fmt: skip
+        else:
+            ang = self.wheel_angles(x)
+            counts = np.floor(ang * self._cpr) if c.encoder_quantisation else ang * self._cpr
+            wheel = counts / self._cpr
+            if c.speed_window:
+                if self._hist is None:
+                    self._hist = np.repeat(counts[:, None, :], c.window + 1, axis=1)
+                    self._k = 0
+                slot = self._k % (c.window + 1)
+                oldest = self._hist[:, (self._k + 1) % (c.window + 1), :]
+                self._hist[:, slot, :] = counts
+                self._k += 1
+                # Geeros.py: omega = 2 (2 pi counts / 1632) / (10 dt), counts over 10 periods
+                speeds = (counts - oldest) / self._cpr / (c.window * self.dt)
+            else:
+                rel = x[:, 6] if c.encoder_relative else 0.0
+                speeds = np.stack([(x[:, 5] + self.W / 2 * x[:, 7]) / self.R - rel,
+                                   (x[:, 5] - self.W / 2 * x[:, 7]) / self.R - rel], axis=1)  # fmt: skip
+        vx = (speeds[:, 0] + speeds[:, 1]) * self.R / 2.0
+        xi = (speeds[:, 0] - speeds[:, 1]) * self.R / self.W
+        theta_m = (wheel[:, 0] + wheel[:, 1]) / 2.0
+        psi = (wheel[:, 0] - wheel[:, 1]) * self.R / self.W
+        # IMU
+        if c.ideal:
+            acc, gyro = x[:, 4].copy(), x[:, 6].copy()
+        else:
+            acc = -imu[:, 0] / self.g if c.accel_contamination else np.sin(x[:, 4])
+            gyro = imu[:, 3] + self._bias
+            if self._sd_acc:
+                acc = acc + self._sd_acc * z[:, 0]
+            if self._sd_gyro:
+                gyro = gyro + self._sd_gyro * z[:, 1]
+            if c.lowpass:
+                raw = np.stack([acc, gyro], axis=1)
+                if self._filt is None:
+                    self._filt = raw  # start in steady state
+                else:
+                    self._filt = self._filt + self._alpha * (raw - self._filt)
+                acc, gyro = self._filt[:, 0], self._filt[:, 1]
+            if c.quantisation:
+                acc = np.clip(np.round(acc / self._lsb_acc), -32768, 32767) * self._lsb_acc
+                gyro = np.clip(np.round(gyro / self._lsb_gyro), -32768, 32767) * self._lsb_gyro
+        return SensorReading(thetames=acc, gyro=gyro, omega_RD=speeds[:, 0],
+                             omega_RG=speeds[:, 1], vx=vx, xi=xi, theta_m=theta_m, psi=psi)  # fmt: skip
