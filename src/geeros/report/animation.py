@@ -1,0 +1,216 @@
+"""Animation of a simulated run: the robot seen from the side and from above, as a GIF.
+
+Side view: the wheel (radius ``R``) rolls along the distance ``s = R theta_m`` (``theta_m``
+the mean wheel angle, so ``ds/dt = v_m``), with a spoke turning with it; the body is a
+rectangle from the axle to the height ``a``, tilted by ``theta`` (> 0 forward, towards +s).
+Top view: the path so far, the track of width ``W`` with its two wheels, and the heading.
+Text is limited to symbols and units so one animation serves both report languages.
+
+Frames are taken every ``1/fps`` s of simulated time (at most ``max_frames``, evenly
+spread), drawn on an Agg canvas and encoded by matplotlib's ``PillowWriter``: a 15 s run
+at 12 frames per second is 180 small frames, a few seconds of encoding.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.animation import PillowWriter
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon
+
+from geeros.errors import GeerosInputError
+
+#: Drawn thickness of the body in the side view (m); the model has no such parameter.
+BODY_DEPTH = 0.05
+
+
+def frame_indices(t: np.ndarray, fps: float, max_frames: int) -> np.ndarray:
+    """Sample indices, one per ``1/fps`` s of simulated time, at most ``max_frames``.
+
+    >>> frame_indices(np.arange(0, 1.0001, 0.01), fps=10, max_frames=100).tolist()
+    [0, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
+    """
+    if len(t) == 0:
+        return np.zeros(0, dtype=int)
+    duration = float(t[-1] - t[0])
+    n = int(min(max_frames, max(1, round(duration * fps) + 1)))
+    times = np.linspace(t[0], t[-1], n)
+    return np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
+
+
+def _param(result: Any, robot: int, name: str, default: float) -> float:
+    params = getattr(result, "params", None) or []
+    if not params:
+        return default
+    p = params[robot] if robot < len(params) else params[0]
+    return float(getattr(p, name, default))
+
+
+def write_animation(
+    result: Any,
+    path: str | os.PathLike[str],
+    robot: int = 0,
+    fps: float = 12.0,
+    max_frames: int = 240,
+    dpi: int = 72,
+) -> Path:
+    """Write the side-and-top animation of one robot as a GIF.
+
+    Parameters
+    ----------
+    result : SimResult
+        The run (signals ``theta``, ``theta_m``, ``x_m``, ``y_m``, ``psi``).
+    path : path-like
+        Output file, ``.gif``.
+    robot : int
+        Robot index in a batch.
+    fps : float
+        Frames per second of simulated time (and of playback: the GIF plays in real time).
+    max_frames : int
+        Upper bound on the number of frames (long runs are shown faster than real time).
+    dpi : int
+        Resolution (the figure is 8 x 3.5 inches).
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    GeerosInputError
+        If ``path`` does not end in ``.gif`` or ``fps`` / ``max_frames`` are not positive.
+    """
+    out = Path(path)
+    if out.suffix.lower() != ".gif":
+        raise GeerosInputError(f"animation file must end in .gif, got {str(out)!r}")
+    if not (fps > 0 and max_frames > 0):
+        raise GeerosInputError(f"fps and max_frames must be positive, got {fps!r}, {max_frames!r}")
+    R = _param(result, robot, "R", 0.045)
+    a = _param(result, robot, "a", 0.1)
+    W = _param(result, robot, "W", 0.17)
+    sig = {
+        n: np.asarray(result.signals[n])[:, robot]
+        for n in ("theta", "theta_m", "x_m", "y_m", "psi")
+    }
+    t = np.asarray(result.t)
+    s = R * sig["theta_m"]
+    idx = frame_indices(t, fps, max_frames)
+    playback_fps = fps if len(idx) < max_frames else len(idx) / max(float(t[-1] - t[0]), 1e-9)
+
+    fig = Figure(figsize=(8.0, 3.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_side = fig.add_subplot(1, 2, 1)
+    ax_top = fig.add_subplot(1, 2, 2)
+
+    # Side view: follow the robot horizontally, fixed height.
+    ax_side.set_aspect("equal")
+    ax_side.set_ylim(-0.02, a + 2 * R + 0.02)
+    ax_side.set_xlabel("s = R theta_m (m)")
+    ax_side.set_ylabel("z (m)")
+    ax_side.axhline(0.0, color="k", linewidth=1.0)
+    wheel = Circle((0.0, R), R, facecolor="0.85", edgecolor="k")
+    ax_side.add_patch(wheel)
+    (spoke,) = ax_side.plot([], [], "k-", linewidth=1.5)
+    body = Polygon(np.zeros((4, 2)), closed=True, facecolor="tab:blue", alpha=0.7, edgecolor="k")
+    ax_side.add_patch(body)
+    clock = ax_side.text(0.02, 0.95, "", transform=ax_side.transAxes, va="top")
+
+    # Top view: whole path extent, fixed.
+    x, y, psi = sig["x_m"], sig["y_m"], sig["psi"]
+    # Same span on both axes, so an equal aspect needs no limit adjustment.
+    half = max(float(np.ptp(x)), float(np.ptp(y))) / 2 + W + 0.05
+    cx, cy = (float(np.min(x)) + float(np.max(x))) / 2, (float(np.min(y)) + float(np.max(y))) / 2
+    ax_top.set_aspect("equal")
+    ax_top.set_xlim(cx - half, cx + half)
+    ax_top.set_ylim(cy - half, cy + half)
+    ax_top.set_xlabel("x (m)")
+    ax_top.set_ylabel("y (m)")
+    ax_top.grid(True, alpha=0.3)
+    (trail,) = ax_top.plot([], [], color="tab:blue", linewidth=1.0)
+    chassis = Polygon(np.zeros((4, 2)), closed=True, facecolor="tab:blue", alpha=0.5, edgecolor="k")
+    ax_top.add_patch(chassis)
+    (wheels,) = ax_top.plot([], [], "k-", linewidth=3.0)
+    (heading,) = ax_top.plot([], [], "r-", linewidth=1.5)
+
+    writer = PillowWriter(fps=max(1, round(playback_fps)))
+    tmp = out.with_name(f".tmp-{out.name}")  # keeps .gif: Pillow picks the format by suffix
+    try:
+        with writer.saving(fig, str(tmp), dpi):
+            for k in idx:
+                _draw_side(
+                    ax_side, wheel, spoke, body, s[k], sig["theta"][k], sig["theta_m"][k], R, a
+                )
+                clock.set_text(f"t = {t[k]:.2f} s")
+                _draw_top(trail, chassis, wheels, heading, x[: k + 1], y[: k + 1], psi[k], W)
+                writer.grab_frame()
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
+
+
+def _draw_side(
+    ax: Any,
+    wheel: Circle,
+    spoke: Any,
+    body: Polygon,
+    s: float,
+    theta: float,
+    theta_m: float,
+    R: float,
+    a: float,
+) -> None:
+    wheel.center = (s, R)
+    # The wheel turns clockwise on the plot when rolling towards +s.
+    spoke.set_data([s, s + R * np.sin(theta_m)], [R, R + R * np.cos(theta_m)])
+    up = np.array([np.sin(theta), np.cos(theta)])
+    side = np.array([np.cos(theta), -np.sin(theta)]) * BODY_DEPTH / 2
+    axle = np.array([s, R])
+    body.set_xy(np.array([axle - side, axle + side, axle + side + a * up, axle - side + a * up]))
+    half = max(0.3, 1.5 * a)
+    ax.set_xlim(s - half, s + half)
+
+
+def _draw_top(
+    trail: Any,
+    chassis: Polygon,
+    wheels: Any,
+    heading: Any,
+    x: np.ndarray,
+    y: np.ndarray,
+    psi: float,
+    W: float,
+) -> None:
+    trail.set_data(x, y)
+    c = np.array([x[-1], y[-1]])
+    fwd = np.array([np.cos(psi), np.sin(psi)])
+    left = np.array([-np.sin(psi), np.cos(psi)])
+    half_len = 0.4 * W
+    chassis.set_xy(
+        np.array(
+            [
+                c + half_len * fwd + W / 2 * left,
+                c + half_len * fwd - W / 2 * left,
+                c - half_len * fwd - W / 2 * left,
+                c - half_len * fwd + W / 2 * left,
+            ]
+        )
+    )
+    r = 0.25 * W
+    pts = [
+        c + W / 2 * left - r * fwd,
+        c + W / 2 * left + r * fwd,
+        [np.nan, np.nan],
+        c - W / 2 * left - r * fwd,
+        c - W / 2 * left + r * fwd,
+    ]
+    arr = np.array(pts, dtype=float)
+    wheels.set_data(arr[:, 0], arr[:, 1])
+    tip = c + 1.2 * W * fwd
+    heading.set_data([c[0], tip[0]], [c[1], tip[1]])

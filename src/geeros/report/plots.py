@@ -1,0 +1,269 @@
+"""Time plots and the top-view path of a simulation, as matplotlib figures.
+
+Each function takes a :class:`~geeros.sim.result.SimResult` and returns a
+:class:`matplotlib.figure.Figure` built without ``pyplot`` (no global state, no window,
+never ``plt.show()``): save it with ``fig.savefig(path)``. Signals are shown in the units a
+user reads on the robot's dashboard: degrees, cm/s, deg/s. Events (start of control, push,
+payload, fall) are marked on every time plot.
+
+Examples
+--------
+>>> from geeros.report.plots import FIGURES
+>>> [spec.key for spec in FIGURES]
+['tilt', 'speed', 'yaw_rate', 'voltages', 'path']
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from geeros.i18n import tr
+
+#: Event styles: colour and label pair (English, French).
+EVENT_STYLE: dict[str, tuple[str, str, str]] = {
+    "start": ("tab:green", "start", "départ"),
+    "push": ("tab:orange", "push", "poussée"),
+    "payload": ("tab:purple", "payload", "charge"),
+    "fall": ("tab:red", "fall", "chute"),
+    "diverged": ("tab:red", "diverged", "divergence"),
+}
+
+_SIZE = (8.0, 3.2)  # inches: wide and short, time plots stacked in a report page
+
+
+def _new_figure(n_rows: int = 1) -> tuple[Figure, list[Axes]]:
+    fig = Figure(figsize=(_SIZE[0], _SIZE[1] * (1 + 0.6 * (n_rows - 1))), layout="constrained")
+    axes = [fig.add_subplot(n_rows, 1, k + 1) for k in range(n_rows)]
+    for ax in axes[1:]:
+        ax.sharex(axes[0])
+    return fig, axes
+
+
+def _sig(result: Any, name: str, robot: int) -> np.ndarray:
+    # Signals every engine run records (true states, references, applied voltages).
+    return np.asarray(result.signals[name])[:, robot]
+
+
+def _opt(result: Any, name: str, robot: int) -> np.ndarray | None:
+    # Signals a result may lack (a hand-built result, the ideal-sensor engine).
+    arr = result.signals.get(name)
+    return None if arr is None else np.asarray(arr)[:, robot]
+
+
+def _mark_events(ax: Axes, result: Any, robot: int, lang: str | None) -> None:
+    seen: set[str] = set()
+    for ev in result.events:
+        if ev.robot != robot or ev.name not in EVENT_STYLE:
+            continue
+        colour, en, fr = EVENT_STYLE[ev.name]
+        label = tr(en, fr, lang) if ev.name not in seen else None
+        seen.add(ev.name)
+        ax.axvline(ev.t, color=colour, linestyle="--", linewidth=1.0, alpha=0.8, label=label)
+
+
+def _finish(axes: list[Axes], lang: str | None) -> None:
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel(tr("time (s)", "temps (s)", lang))
+
+
+def plot_tilt(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
+    """Tilt ``theta`` (true) and the estimator's ``theta_est``, in degrees."""
+    fig, (ax,) = _new_figure()
+    ax.plot(result.t, np.degrees(_sig(result, "theta", robot)), label=tr("true", "vraie", lang))
+    est = _opt(result, "theta_est", robot)
+    if est is not None:
+        ax.plot(result.t, np.degrees(est), "--", label=tr("estimated", "estimée", lang))
+    ax.set_ylabel(tr("tilt (deg)", "inclinaison (deg)", lang))
+    ax.set_title(tr("Tilt, true and estimated", "Inclinaison, vraie et estimée", lang))
+    _mark_events(ax, result, robot, lang)
+    _finish([ax], lang)
+    return fig
+
+
+def plot_speed(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
+    """Longitudinal speed ``v_m``, the measured ``vx`` and the set-point, in cm/s."""
+    fig, (ax,) = _new_figure()
+    ax.plot(result.t, 100 * _sig(result, "v_m", robot), label=tr("true", "vraie", lang))
+    meas = _opt(result, "vx_meas", robot)
+    if meas is not None:
+        ax.plot(
+            result.t,
+            100 * meas,
+            alpha=0.7,
+            linewidth=0.8,
+            label=tr("measured (encoders)", "mesurée (codeurs)", lang),
+        )
+    ax.plot(
+        result.t, 100 * _sig(result, "vxref", robot), "k--", label=tr("set-point", "consigne", lang)
+    )
+    ax.set_ylabel(tr("speed (cm/s)", "vitesse (cm/s)", lang))
+    ax.set_title(tr("Longitudinal speed and set-point", "Vitesse longitudinale et consigne", lang))
+    _mark_events(ax, result, robot, lang)
+    _finish([ax], lang)
+    return fig
+
+
+def plot_yaw_rate(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
+    """Yaw rate ``xi`` (> 0 turning left), the measured one and the set-point, in deg/s."""
+    fig, (ax,) = _new_figure()
+    ax.plot(result.t, np.degrees(_sig(result, "xi", robot)), label=tr("true", "vraie", lang))
+    meas = _opt(result, "xi_meas", robot)
+    if meas is not None:
+        ax.plot(
+            result.t,
+            np.degrees(meas),
+            alpha=0.7,
+            linewidth=0.8,
+            label=tr("measured (encoders)", "mesurée (codeurs)", lang),
+        )
+    ax.plot(
+        result.t,
+        np.degrees(_sig(result, "xiref", robot)),
+        "k--",
+        label=tr("set-point", "consigne", lang),
+    )
+    ax.set_ylabel(tr("yaw rate (deg/s, > 0 left)", "vitesse de lacet (deg/s, > 0 à gauche)", lang))
+    ax.set_title(tr("Yaw rate and set-point", "Vitesse de lacet et consigne", lang))
+    _mark_events(ax, result, robot, lang)
+    _finish([ax], lang)
+    return fig
+
+
+def plot_voltages(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
+    """Motor voltages (commanded and applied), battery voltage, and PWM counts."""
+    fig, (ax_v, ax_p) = _new_figure(2)
+    for side, colour in (("RD", "tab:blue"), ("RG", "tab:orange")):
+        name = tr("right", "droit", lang) if side == "RD" else tr("left", "gauche", lang)
+        ax_v.plot(
+            result.t,
+            _sig(result, f"V_{side}", robot),
+            color=colour,
+            label=f"V_{side} {tr('applied', 'appliquée', lang)} ({name})",
+        )
+        cmd = _opt(result, f"V_{side}_cmd", robot)
+        if cmd is not None:
+            ax_v.plot(
+                result.t,
+                cmd,
+                ":",
+                color=colour,
+                label=f"V_{side} {tr('command', 'commande', lang)}",
+            )
+        pwm = _opt(result, f"pwm_{side}", robot)
+        if pwm is not None:
+            ax_p.plot(result.t, pwm, color=colour, label=f"{tr('PWM', 'MLI', lang)} {name}")
+    batt = _opt(result, "V_batt", robot)
+    if batt is not None:
+        ax_v.plot(
+            result.t, batt, "k-", linewidth=0.8, alpha=0.6, label=tr("battery", "batterie", lang)
+        )
+    ax_p.axhline(400, color="grey", linewidth=0.8)
+    ax_p.axhline(-400, color="grey", linewidth=0.8)
+    ax_v.set_ylabel(tr("voltage (V)", "tension (V)", lang))
+    ax_p.set_ylabel(tr("PWM (counts, +-400)", "MLI (pas, +-400)", lang))
+    ax_v.set_title(tr("Motor voltages and PWM", "Tensions des moteurs et MLI", lang))
+    for ax in (ax_v, ax_p):
+        _mark_events(ax, result, robot, lang)
+    _finish([ax_v, ax_p], lang)
+    return fig
+
+
+def plot_path(result: Any, robot: int = 0, lang: str | None = None, marks: int = 12) -> Figure:
+    """Top view of the path ``(x_m, y_m)`` with heading arrows and the events.
+
+    ``x`` points along the initial heading, ``y`` to the left (``psi > 0`` turns left,
+    counter-clockwise on the plot). ``marks`` heading arrows are spread evenly in time.
+    """
+    fig = Figure(figsize=(5.5, 5.0), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    x, y, psi = (_sig(result, n, robot) for n in ("x_m", "y_m", "psi"))
+    ax.plot(x, y, color="tab:blue", label=tr("path", "trajectoire", lang))
+    span = max(float(np.ptp(x)), float(np.ptp(y)), 0.1)
+    idx = np.linspace(0, len(x) - 1, min(marks, len(x))).astype(int)
+    ax.quiver(
+        x[idx],
+        y[idx],
+        np.cos(psi[idx]),
+        np.sin(psi[idx]),
+        angles="xy",
+        scale_units="xy",
+        scale=10.0 / span,
+        width=0.006,
+        headwidth=4,
+        color="tab:blue",
+        alpha=0.7,
+        label=tr("heading", "cap", lang),
+    )
+    for ev in result.events:
+        if ev.robot != robot or ev.name not in EVENT_STYLE:
+            continue
+        k = int(np.clip(np.searchsorted(result.t, ev.t), 0, len(x) - 1))
+        colour, en, fr = EVENT_STYLE[ev.name]
+        ax.plot(x[k], y[k], "o", color=colour, markersize=7, label=tr(en, fr, lang))
+    ax.plot(x[-1], y[-1], "s", color="k", markersize=5, label=tr("end", "fin", lang))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel(tr("y (m, left)", "y (m, à gauche)", lang))
+    ax.set_title(tr("Path seen from above", "Trajectoire vue de dessus", lang))
+    ax.grid(True, alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    ax.legend(unique.values(), unique.keys(), loc="best", fontsize="small")
+    return fig
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One report figure: file key, plotting function, captions in both languages."""
+
+    key: str
+    plot: Callable[..., Figure]
+    caption_en: str
+    caption_fr: str
+
+    def caption(self, lang: str | None = None) -> str:
+        """The caption in ``lang``."""
+        return tr(self.caption_en, self.caption_fr, lang)
+
+
+#: The report's figures, in order.
+FIGURES: tuple[FigureSpec, ...] = (
+    FigureSpec(
+        "tilt",
+        plot_tilt,
+        "Tilt: true (model) and estimated by the complementary filter.",
+        "Inclinaison : vraie (modèle) et estimée par le filtre complémentaire.",
+    ),
+    FigureSpec(
+        "speed",
+        plot_speed,
+        "Longitudinal speed: true, measured by the encoders, and the set-point.",
+        "Vitesse longitudinale : vraie, mesurée par les codeurs, et la consigne.",
+    ),
+    FigureSpec(
+        "yaw_rate",
+        plot_yaw_rate,
+        "Yaw rate: true, measured, and the set-point.",
+        "Vitesse de lacet : vraie, mesurée, et la consigne.",
+    ),
+    FigureSpec(
+        "voltages",
+        plot_voltages,
+        "Motor voltages (command and applied), battery, and PWM.",
+        "Tensions des moteurs (commande et appliquée), batterie, et MLI.",
+    ),
+    FigureSpec(
+        "path",
+        plot_path,
+        "Path seen from above, with the heading and the events.",
+        "Trajectoire vue de dessus, avec le cap et les événements.",
+    ),
+)
