@@ -52,6 +52,14 @@ def _per_robot(value: Any, n: int, name: str) -> np.ndarray:
     return out
 
 
+def _pair(right: np.ndarray, left: np.ndarray) -> np.ndarray:
+    """``[V_RD, V_RG]`` columns, ``(N, 2)`` (cheaper than ``np.stack`` for small batches)."""
+    out = np.empty((right.shape[0], 2))
+    out[:, 0] = right
+    out[:, 1] = left
+    return out
+
+
 class _Multipliers:
     """The program's remote gain multipliers Kp2, Ki2 (speed), Kpxi2, Kixi2 (yaw), default 1."""
 
@@ -119,7 +127,7 @@ class StockController(_Multipliers):
         self.I_v = self.I_v + g["Kivx"] * m["Ki2"] * dt * (vxref - vx)
         self.I_xi = self.I_xi + g["Kixi"] * m["Kixi2"] * dt * e_xi
         base = vx_cmd + tilt_cmd
-        return np.stack([base - xi_cmd, base + xi_cmd], axis=1)
+        return _pair(base - xi_cmd, base + xi_cmd)
 
 
 class StateFeedbackController(_Multipliers):
@@ -174,7 +182,7 @@ class StateFeedbackController(_Multipliers):
         V_psi = -(Ky[:, 0] * m["Kpxi2"] * meas.xi + Ky[:, 1] * m["Kixi2"] * self.eta_xi)
         self.eta_v = self.eta_v + dt * (meas.vx - ref.vxref)
         self.eta_xi = self.eta_xi + dt * (meas.xi - ref.xiref)
-        return np.stack([V_x + V_psi, V_x - V_psi], axis=1)
+        return _pair(V_x + V_psi, V_x - V_psi)
 
 
 CONTROLLERS = ("stock", "lqr", "place")

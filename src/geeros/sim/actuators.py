@@ -92,13 +92,16 @@ class Actuators:
     def apply(self, V_cmd: np.ndarray, t: float) -> ActuatorOutput:
         """Voltages reaching the motors for commands ``V_cmd`` ``(N, 2)`` at time ``t``."""
         c = self.config
-        V = np.clip(V_cmd, -c.v_limit, c.v_limit) if c.limit else np.asarray(V_cmd, float)
+        V = np.asarray(V_cmd, float)
+        if c.limit:
+            V = np.minimum(np.maximum(V, -c.v_limit), c.v_limit)
         vb = self.battery(t)
         vb_arr = np.full(V.shape[0], vb)
         if c.pwm:
             vb_prog = max(vb, c.v_batt_floor)  # the program assumes V_batt >= 6.4 V
             # int() truncates toward zero, as the program's Python int() does.
-            pwm = np.clip(np.trunc(PWM_FULL_SCALE * V / vb_prog), -PWM_FULL_SCALE, PWM_FULL_SCALE)
+            pwm = np.trunc(PWM_FULL_SCALE * V / vb_prog)
+            pwm = np.minimum(np.maximum(pwm, -PWM_FULL_SCALE), PWM_FULL_SCALE)
             applied = pwm / PWM_FULL_SCALE * vb
         else:
             pwm = (

@@ -55,6 +55,7 @@ from geeros.sim.sensors import NoiseSource, SensorConfig, Sensors
 #: Above this batch size the tick's derivative and IMU use the NumPy kernels (vectorised)
 #: instead of one C call per robot; the two agree to rounding (``tests/test_kernels.py``).
 C_TICK_MAX_ROBOTS = 32
+_ZERO_W = np.zeros((1, 3))
 
 
 @dataclass
@@ -191,6 +192,27 @@ class _TickKernels:
             self._ptr = {
                 k: getattr(self, k).ctypes.data for k in ("x", "u", "w", "p", "h", "dx", "out")
             }
+        self._rk4: Any = None
+        if lib is not None:
+            vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
+            proto = ctypes.CFUNCTYPE(None, lg, lg, db, vp, vp, lg, vp, lg, vp, lg)
+            name = "geeros_rigid_rk4" if model.variant == "rigid" else "geeros_inductance_rk4"
+            self._rk4 = proto(ctypes.cast(getattr(lib, name), vp).value)
+
+    def rk4(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None, p: np.ndarray, h: float,
+            nsteps: int) -> np.ndarray:  # fmt: skip
+        """RK4 with ``u``, ``w`` held: the C kernel of :meth:`GeerosModel.step` called
+        directly (no per-call argument conversions); arrays ``(N, .)``."""
+        if self._rk4 is None:
+            return GeerosModel(p, self.model.variant, "numpy").step(x, u, h, nsteps, w)
+        xb = np.array(x, dtype=np.float64, order="C")
+        ub = np.ascontiguousarray(u, dtype=np.float64)
+        wb = _ZERO_W if w is None else np.ascontiguousarray(w, dtype=np.float64)
+        pb = np.ascontiguousarray(p, dtype=np.float64)
+        self._rk4(xb.shape[0], int(nsteps), float(h), xb.ctypes.data, ub.ctypes.data, 2,
+                  wb.ctypes.data, 0 if wb.shape[0] == 1 else 3, pb.ctypes.data,
+                  len(PARAMETER_NAMES))  # fmt: skip
+        return xb
 
     def derivative_and_imu(self, x: np.ndarray, u: np.ndarray, w: np.ndarray, p: np.ndarray,
                            h: np.ndarray, need_imu: bool) -> np.ndarray | None:  # fmt: skip
@@ -436,13 +458,15 @@ class Simulation:
                                 r.theta_m, r.psi, vxref, xiref, dt2)  # fmt: skip
         act = self.actuators.apply(out.V_cmd, t)
         self.program.note_applied(act.V_applied)
-        for i in np.flatnonzero(out.started):
-            self.events.append(Event(t, int(i), "start", ""))
-            if self.status[i] == "fell" and not self.frozen[i]:
-                self.status[i] = "ok"
-        for i in np.flatnonzero(out.fell):
-            self.events.append(Event(t, int(i), "fall", "|thetames| >= 1 g: control stopped"))
-            self.status[i] = "fell"
+        if out.started.any():
+            for i in np.flatnonzero(out.started):
+                self.events.append(Event(t, int(i), "start", ""))
+                if self.status[i] == "fell" and not self.frozen[i]:
+                    self.status[i] = "ok"
+        if out.fell.any():
+            for i in np.flatnonzero(out.fell):
+                self.events.append(Event(t, int(i), "fall", "|thetames| >= 1 g: control stopped"))
+                self.status[i] = "fell"
         record: dict[str, Any] = {"t": t}
         for j, name in enumerate(self.state_names):
             record[name] = x[:, j].copy()
@@ -471,18 +495,17 @@ class Simulation:
         if c.solver == "adaptive":
             x = self._integrate_adaptive(x_old, u_new, w, split)
         elif split is None:
-            x = self.model.step(x_old, u_new, h, nsub, w)
+            x = self._kernels.rk4(x_old, u_new, w, self.p, h, nsub)
         else:
             x = x_old.copy()
+            rk4 = self._kernels.rk4
             for s in np.unique(split):
                 sel = split == s
-                xs, us, ws = x[sel], self.u[sel], None if w is None else w[sel]
-                model = self.model if sel.all() else GeerosModel(self.p[sel], c.variant,  # type: ignore[arg-type]
-                                                                  c.backend)  # fmt: skip
+                xs, ps, ws = x[sel], self.p[sel], None if w is None else w[sel]
                 if s > 0:
-                    xs = model.step(xs, us, h, int(s), ws)
+                    xs = rk4(xs, self.u[sel], ws, ps, h, int(s))
                 if s < nsub:
-                    xs = model.step(xs, u_new[sel], h, int(nsub - s), ws)
+                    xs = rk4(xs, u_new[sel], ws, ps, h, int(nsub - s))
                 x[sel] = xs
         self.u = u_new
         self._check(x_old, x)
@@ -519,13 +542,17 @@ class Simulation:
         t_end = self.t + self.config.control_dt
         if self.frozen.any():
             x[self.frozen] = x_old[self.frozen]
-        bad = ~np.all(np.isfinite(x), axis=1) & ~self.frozen
+        bad = ~np.isfinite(x).all(axis=1) & ~self.frozen
+        ground = (np.abs(x[:, 4]) >= self.config.fall_angle) & ~self.frozen
+        if not (bad.any() or ground.any()):
+            self.x = x
+            return
         for i in np.flatnonzero(bad):
             x[i] = x_old[i]
             self.frozen[i] = True
             self.status[i] = "diverged"
             self.events.append(Event(t_end, int(i), "diverged", "non-finite state: frozen"))
-        ground = (np.abs(x[:, 4]) >= self.config.fall_angle) & ~self.frozen
+        ground &= ~self.frozen
         for i in np.flatnonzero(ground):
             self.frozen[i] = True
             if self.status[i] != "fell":

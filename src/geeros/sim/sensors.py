@@ -221,7 +221,7 @@ class Sensors:
         self._lsb_gyro = math.radians(c.gyro_range_dps) / 32768.0
         self._cpr = c.counts_per_rev / (2.0 * math.pi)
         self._hist: np.ndarray | None = None
-        self._filt: np.ndarray | None = None
+        self._filt: tuple[np.ndarray, np.ndarray] | None = None
         self._k = 0
 
     def set_params(self, p: np.ndarray) -> None:
@@ -251,34 +251,35 @@ class Sensors:
         """
         c = self.config
         z = self.noise.next()
-        # Encoders
+        R, W = self.R, self.W
+        # Encoders (right wheel RD at -W/2 turns faster when psi increases)
         if c.ideal:
-            wheel = np.stack([x[:, 3] + self.W / (2 * self.R) * x[:, 2],
-                              x[:, 3] - self.W / (2 * self.R) * x[:, 2]], axis=1)  # fmt: skip
-            speeds = np.stack([(x[:, 5] + self.W / 2 * x[:, 7]) / self.R,
-                               (x[:, 5] - self.W / 2 * x[:, 7]) / self.R], axis=1)  # fmt: skip
+            half = W / (2.0 * R) * x[:, 2]
+            ang_D, ang_G = x[:, 3] + half, x[:, 3] - half
+            spd_D = (x[:, 5] + W / 2 * x[:, 7]) / R
+            spd_G = (x[:, 5] - W / 2 * x[:, 7]) / R
         else:
-            ang = self.wheel_angles(x)
-            counts = np.floor(ang * self._cpr) if c.encoder_quantisation else ang * self._cpr
-            wheel = counts / self._cpr
+            ang = self.wheel_angles(x) * self._cpr
+            counts = np.floor(ang) if c.encoder_quantisation else ang
+            ang_D, ang_G = counts[:, 0] / self._cpr, counts[:, 1] / self._cpr
             if c.speed_window:
                 if self._hist is None:
                     self._hist = np.repeat(counts[:, None, :], c.window + 1, axis=1)
                     self._k = 0
-                slot = self._k % (c.window + 1)
                 oldest = self._hist[:, (self._k + 1) % (c.window + 1), :]
-                self._hist[:, slot, :] = counts
+                spd = (counts - oldest) * (1.0 / (self._cpr * c.window * self.dt))
+                self._hist[:, self._k % (c.window + 1), :] = counts
                 self._k += 1
                 # Geeros.py: omega = 2 (2 pi counts / 1632) / (10 dt), counts over 10 periods
-                speeds = (counts - oldest) / self._cpr / (c.window * self.dt)
+                spd_D, spd_G = spd[:, 0], spd[:, 1]
             else:
                 rel = x[:, 6] if c.encoder_relative else 0.0
-                speeds = np.stack([(x[:, 5] + self.W / 2 * x[:, 7]) / self.R - rel,
-                                   (x[:, 5] - self.W / 2 * x[:, 7]) / self.R - rel], axis=1)  # fmt: skip
-        vx = (speeds[:, 0] + speeds[:, 1]) * self.R / 2.0
-        xi = (speeds[:, 0] - speeds[:, 1]) * self.R / self.W
-        theta_m = (wheel[:, 0] + wheel[:, 1]) / 2.0
-        psi = (wheel[:, 0] - wheel[:, 1]) * self.R / self.W
+                spd_D = (x[:, 5] + W / 2 * x[:, 7]) / R - rel
+                spd_G = (x[:, 5] - W / 2 * x[:, 7]) / R - rel
+        vx = (spd_D + spd_G) * (R / 2.0)
+        xi = (spd_D - spd_G) * (R / W)
+        theta_m = (ang_D + ang_G) / 2.0
+        psi = (ang_D - ang_G) * (R / W)
         # IMU
         if c.ideal:
             acc, gyro = x[:, 4].copy(), x[:, 6].copy()
@@ -290,14 +291,15 @@ class Sensors:
             if self._sd_gyro:
                 gyro = gyro + self._sd_gyro * z[:, 1]
             if c.lowpass:
-                raw = np.stack([acc, gyro], axis=1)
                 if self._filt is None:
-                    self._filt = raw  # start in steady state
+                    self._filt = (acc, gyro)  # start in steady state
                 else:
-                    self._filt = self._filt + self._alpha * (raw - self._filt)
-                acc, gyro = self._filt[:, 0], self._filt[:, 1]
+                    fa, fg = self._filt
+                    self._filt = (fa + self._alpha * (acc - fa), fg + self._alpha * (gyro - fg))
+                acc, gyro = self._filt
             if c.quantisation:
-                acc = np.clip(np.round(acc / self._lsb_acc), -32768, 32767) * self._lsb_acc
-                gyro = np.clip(np.round(gyro / self._lsb_gyro), -32768, 32767) * self._lsb_gyro
-        return SensorReading(thetames=acc, gyro=gyro, omega_RD=speeds[:, 0],
-                             omega_RG=speeds[:, 1], vx=vx, xi=xi, theta_m=theta_m, psi=psi)  # fmt: skip
+                la, lg = self._lsb_acc, self._lsb_gyro
+                acc = np.minimum(np.maximum(np.round(acc / la), -32768.0), 32767.0) * la
+                gyro = np.minimum(np.maximum(np.round(gyro / lg), -32768.0), 32767.0) * lg
+        return SensorReading(thetames=acc, gyro=gyro, omega_RD=spd_D, omega_RG=spd_G, vx=vx,
+                             xi=xi, theta_m=theta_m, psi=psi)  # fmt: skip
