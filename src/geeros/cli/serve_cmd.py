@@ -1,0 +1,129 @@
+"""``geeros serve``: the live digital twin behind the robot's WebSocket protocol."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import sys
+from pathlib import Path
+
+from geeros.errors import GeerosInputError
+from geeros.i18n import tr
+
+LOG_LEVELS = ("debug", "info", "warning", "error")
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``serve`` command."""
+    from geeros.server.app import DEFAULT_HOST, DEFAULT_PORT
+
+    p = subparsers.add_parser(
+        "serve",
+        help=tr("run the live digital twin (robot protocol + cockpit)",
+                "lancer le jumeau numérique en temps réel (protocole du robot + cockpit)"),
+        description=tr(
+            "Run the simulated robot in real time behind the real robot's WebSocket protocol "
+            "(ws://HOST:PORT/ws, for dashboards and scripts) and serve the browser cockpit "
+            "(http://HOST:PORT/). Stop with Ctrl-C.",
+            "Fait tourner le robot simulé en temps réel derrière le protocole WebSocket du "
+            "vrai robot (ws://HOTE:PORT/ws, pour les tableaux de bord et les scripts) et sert "
+            "le cockpit web (http://HOTE:PORT/). Arrêt par Ctrl-C.",
+        ),
+    )  # fmt: skip
+    p.add_argument(
+        "--scenario",
+        metavar="FILE",
+        help=tr("scenario file (TOML) to load", "fichier de scénario (TOML) à charger"),
+    )
+    p.add_argument(
+        "--controller",
+        default="stock",
+        metavar="NAME",
+        help=tr("controller (default: stock)", "contrôleur (défaut : stock)"),
+    )
+    p.add_argument(
+        "--preset",
+        default="document",
+        metavar="NAME",
+        help=tr("parameter preset (default: document)", "jeu de paramètres (défaut : document)"),
+    )
+    p.add_argument(
+        "--host",
+        default=DEFAULT_HOST,
+        help=tr(
+            f"address to listen on (default: {DEFAULT_HOST}, this machine only)",
+            f"adresse d'écoute (défaut : {DEFAULT_HOST}, cette machine seulement)",
+        ),
+    )
+    p.add_argument(
+        "--port",
+        type=int,
+        default=DEFAULT_PORT,
+        help=tr(
+            f"port (default: {DEFAULT_PORT}, as the robot)",
+            f"port (défaut : {DEFAULT_PORT}, comme le robot)",
+        ),
+    )
+    p.add_argument(
+        "--record-dir",
+        default="recordings",
+        metavar="DIR",
+        help=tr(
+            "where recordings are written and replayed from (default: recordings)",
+            "dossier des enregistrements (défaut : recordings)",
+        ),
+    )
+    p.add_argument(
+        "--log-level",
+        choices=LOG_LEVELS,
+        default="info",
+        help=tr("log detail (default: info)", "niveau de journal (défaut : info)"),
+    )
+    p.set_defaults(func=run)  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until Ctrl-C or SIGTERM; 0 on a clean stop, 2 on bad options or a busy port."""
+    from geeros.server.app import TwinServer, serve_until_signal
+    from geeros.server.twin import Twin, TwinSettings, catalogue
+
+    logging.basicConfig(
+        level=args.log_level.upper(),
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    if not 0 <= args.port <= 65535:
+        raise GeerosInputError(tr(f"--port {args.port} must be in 0-65535",
+                                  f"--port {args.port} doit être entre 0 et 65535"))  # fmt: skip
+    cat = catalogue()
+    if args.controller not in cat.controllers:
+        raise GeerosInputError(tr(
+            f"unknown controller {args.controller!r}; controllers: {', '.join(cat.controllers)}",
+            f"contrôleur inconnu {args.controller!r} ; contrôleurs : {', '.join(cat.controllers)}",
+        ))  # fmt: skip
+    if args.preset not in cat.presets:
+        raise GeerosInputError(tr(
+            f"unknown preset {args.preset!r}; presets: {', '.join(cat.presets)}",
+            f"jeu de paramètres inconnu {args.preset!r} ; jeux : {', '.join(cat.presets)}",
+        ))  # fmt: skip
+    scenario = None
+    if args.scenario is not None:
+        path = Path(args.scenario)
+        if not path.is_file():
+            raise GeerosInputError(tr(f"scenario file not found: {path}",
+                                      f"fichier de scénario introuvable : {path}"))  # fmt: skip
+        scenario = str(path)
+    settings = TwinSettings(controller=args.controller, preset=args.preset, scenario=scenario)
+    twin = Twin(cat.factory, settings, record_dir=args.record_dir)  # a bad scenario raises here
+    server = TwinServer(twin, cat.controllers, cat.presets, cat.scenarios,
+                        host=args.host, port=args.port)  # fmt: skip
+
+    def announce(srv: TwinServer) -> None:
+        print(f"{tr('Cockpit', 'Cockpit')}: {srv.url}", flush=True)
+        print(f"{tr('Robot protocol', 'Protocole du robot')}: {srv.robot_url}", flush=True)
+        print(tr("Press Ctrl-C to stop.", "Ctrl-C pour arrêter."), flush=True)
+
+    asyncio.run(serve_until_signal(server, announce))
+    print(tr("Twin stopped.", "Jumeau arrêté."), flush=True)
+    return 0

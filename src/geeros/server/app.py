@@ -1,0 +1,466 @@
+"""The twin's HTTP server: the robot's protocol at ``/ws``, the cockpit channel at ``/twin``,
+the cockpit's static files at ``/`` (aiohttp).
+
+The real-time loop runs in its own thread (:class:`geeros.server.twin.Twin`); this module
+runs in the asyncio event loop and never blocks it: frames arrive through
+``call_soon_threadsafe``, are formatted once per broadcast (10 Hz for ``/ws``, 50 Hz for
+``/twin``) and handed to each client's bounded send queue. A slow client loses its
+oldest pending messages, never anyone else's, and never slows the twin. Commands go the
+other way through the twin's command queue.
+
+``docs/protocol.md`` specifies both channels.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import errno
+import json
+import logging
+import math
+import signal
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from aiohttp import WSMsgType, web
+
+from geeros import __version__
+from geeros.errors import GeerosInputError
+from geeros.i18n import tr
+from geeros.server import protocol, schema
+from geeros.server.twin import Frame, Twin, TwinError, load_recording
+
+log = logging.getLogger("geeros.server")
+
+#: The built cockpit (``web/`` builds into it).
+STATIC_DIR = Path(__file__).with_name("static")
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 9090
+#: Pending messages kept per client before the oldest are dropped: 1 s of each stream.
+ROBOT_QUEUE = 10
+TWIN_QUEUE = 50
+#: At most this many "ignored message" log lines per connection and second.
+LOG_LINES_PER_S = 5
+
+APP_KEY: web.AppKey[Hub] = web.AppKey("geeros_hub")
+
+
+class _Client:
+    """One WebSocket peer with its bounded send queue (drop-oldest) and writer task."""
+
+    def __init__(self, ws: web.WebSocketResponse, maxsize: int, name: str) -> None:
+        self.ws = ws
+        self.name = name
+        self.queue: asyncio.Queue[str] = asyncio.Queue(maxsize)
+        self.dropped = 0
+        self._log_window = 0.0
+        self._log_count = 0
+        self._log_suppressed = 0
+        self.task = asyncio.create_task(self._pump(), name=f"send-{name}")
+
+    def offer(self, text: str) -> None:
+        if self.queue.full():
+            self.queue.get_nowait()  # drop the oldest: a slow client gets the latest state
+            self.dropped += 1
+        self.queue.put_nowait(text)
+
+    async def _pump(self) -> None:
+        with contextlib.suppress(ConnectionError, asyncio.CancelledError, RuntimeError):
+            while not self.ws.closed:
+                await self.ws.send_str(await self.queue.get())
+
+    def warn(self, message: str) -> None:
+        """Log an ignored message, rate-limited so that a flood cannot flood the log."""
+        now = time.monotonic()
+        if now - self._log_window >= 1.0:
+            if self._log_suppressed:
+                log.warning("%s: %d more ignored messages", self.name, self._log_suppressed)
+            self._log_window, self._log_count, self._log_suppressed = now, 0, 0
+        if self._log_count < LOG_LINES_PER_S:
+            self._log_count += 1
+            log.warning("%s: ignored message: %s", self.name, message)
+        else:
+            self._log_suppressed += 1
+
+    async def close(self) -> None:
+        self.task.cancel()
+        await self.ws.close()
+
+
+@dataclass
+class Hub:
+    """The server's shared state: the twin, the catalogue, the connected clients.
+
+    Attributes
+    ----------
+    twin : Twin
+        The running twin.
+    controllers, presets : list of str
+        Names selectable from the cockpit.
+    scenarios : dict
+        Shipped scenario name -> file.
+    """
+
+    twin: Twin
+    controllers: list[str]
+    presets: list[str]
+    scenarios: dict[str, Path]
+    robot_clients: set[_Client] = field(default_factory=set)
+    twin_clients: set[_Client] = field(default_factory=set)
+    loop: asyncio.AbstractEventLoop | None = None
+    swap_lock: asyncio.Lock = field(default_factory=asyncio.Lock)
+    robot_messages_sent: int = 0
+
+    # ---- TwinListener, called from the twin's thread: hand over, return at once.
+
+    def on_frame(self, frame: Frame, robot: bool, state: bool) -> None:
+        loop = self.loop
+        if loop is not None and not loop.is_closed():
+            with contextlib.suppress(RuntimeError):  # loop closing
+                loop.call_soon_threadsafe(self._publish, frame, robot, state)
+
+    def on_event(self, name: str, t: float) -> None:
+        loop = self.loop
+        if loop is not None and not loop.is_closed():
+            with contextlib.suppress(RuntimeError):
+                loop.call_soon_threadsafe(self._broadcast_twin, schema.event(name, t))
+
+    # ---- in the event loop
+
+    def _publish(self, frame: Frame, robot: bool, state: bool) -> None:
+        if robot and self.robot_clients:
+            text = json.dumps(protocol.robot_message(frame.tick), ensure_ascii=False)
+            for client in self.robot_clients:
+                client.offer(text)
+            self.robot_messages_sent += 1
+        if state and self.twin_clients:
+            self._broadcast_twin(state_message(frame))
+
+    def _broadcast_twin(self, msg: Mapping[str, Any]) -> None:
+        if self.twin_clients:
+            text = schema.encode(msg)
+            for client in self.twin_clients:
+                client.offer(text)
+
+    def hello(self) -> dict[str, Any]:
+        s = self.twin.settings
+        return schema.hello(__version__, self.controllers, self.presets, sorted(self.scenarios),
+                            s.controller, s.preset)  # fmt: skip
+
+
+def _num(tick: Mapping[str, Any], name: str) -> float:
+    value = float(tick.get(name, 0.0))
+    return value if math.isfinite(value) else 0.0
+
+
+def state_message(frame: Frame) -> dict[str, Any]:
+    """The ``/twin`` ``state`` message of a frame (docs/protocol.md)."""
+    tick = frame.tick
+    fields: dict[str, Any] = {name: _num(tick, name) for name in (
+        "t", "x_m", "y_m", "psi", "theta_m", "theta", "v_m", "omega", "xi", "theta_est",
+        "V_RD", "V_RG")}  # fmt: skip
+    fields["vref"] = _num(tick, "vxref")
+    fields["xiref"] = _num(tick, "xiref")
+    fields.update(
+        running=frame.running, fallen=frame.fallen, paused=frame.paused,
+        replaying=frame.replaying, recording=frame.recording, missed=frame.missed,
+        ticks=frame.ticks, gains=dict(frame.gains), controller=frame.controller,
+        preset=frame.preset,
+    )  # fmt: skip
+    return schema.state(fields)
+
+
+# ------------------------------------------------------------------ handlers
+
+
+async def _robot_ws(request: web.Request) -> web.WebSocketResponse:
+    """``/ws``: the robot's protocol."""
+    hub = request.app[APP_KEY]
+    ws = web.WebSocketResponse(max_msg_size=protocol.MAX_MESSAGE_BYTES)
+    await ws.prepare(request)
+    client = _Client(ws, ROBOT_QUEUE, f"/ws {request.remote}")
+    hub.robot_clients.add(client)
+    log.info("%s connected (%d robot-protocol clients)", client.name, len(hub.robot_clients))
+    try:
+        async for msg in ws:
+            if msg.type in (WSMsgType.TEXT, WSMsgType.BINARY):
+                _robot_command(hub, client, msg.data)
+            elif msg.type == WSMsgType.ERROR:
+                log.warning("%s: connection closed: %s", client.name, ws.exception())
+                break
+    finally:
+        hub.robot_clients.discard(client)
+        await client.close()
+        log.info("%s left (close code %s)", client.name, ws.close_code)
+    return ws
+
+
+def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
+    try:
+        cmd = protocol.parse_robot_command(data)
+    except protocol.RobotMessageError as exc:
+        client.warn(str(exc))
+        return
+    twin = hub.twin
+    # Fire and forget: the robot's protocol has no answers.
+    twin.submit("drive", vxref_mps=cmd.vxref_mps, xiref_radps=cmd.xiref_radps)
+    if cmd.gains:
+        twin.submit("gains", **cmd.gains)
+    if cmd.servo_deg is not None:
+        twin.submit("servo", deg=cmd.servo_deg)
+    if cmd.ignored_keys:
+        client.warn(f"unknown key(s) {', '.join(cmd.ignored_keys)} ignored")
+
+
+async def _twin_ws(request: web.Request) -> web.WebSocketResponse:
+    """``/twin``: the cockpit channel."""
+    hub = request.app[APP_KEY]
+    ws = web.WebSocketResponse(max_msg_size=protocol.MAX_MESSAGE_BYTES)
+    await ws.prepare(request)
+    client = _Client(ws, TWIN_QUEUE, f"/twin {request.remote}")
+    client.offer(schema.encode(hub.hello()))
+    client.offer(schema.encode(state_message(hub.twin.frame)))
+    hub.twin_clients.add(client)
+    log.info("%s connected", client.name)
+    try:
+        async for msg in ws:
+            if msg.type in (WSMsgType.TEXT, WSMsgType.BINARY):
+                reply = await _twin_command(hub, msg.data)
+                if reply["type"] == "error":
+                    client.warn(reply["message"])
+                client.offer(schema.encode(reply))
+            elif msg.type == WSMsgType.ERROR:
+                log.warning("%s: connection closed: %s", client.name, ws.exception())
+                break
+    finally:
+        hub.twin_clients.discard(client)
+        await client.close()
+        log.info("%s left", client.name)
+    return ws
+
+
+async def _twin_command(hub: Hub, data: str | bytes) -> dict[str, Any]:
+    """Carry out one cockpit command; the ``ack`` or ``error`` to send back."""
+    try:
+        cmd = schema.parse_client_message(data)
+    except schema.SchemaError as exc:
+        return schema.error(str(exc), exc.request)
+    try:
+        detail = await _dispatch(hub, cmd)
+    except GeerosInputError as exc:
+        return schema.error(f"{cmd.type}: {exc}", cmd.type)
+    return schema.ack(cmd.type, detail)
+
+
+async def _dispatch(hub: Hub, cmd: schema.ClientCommand) -> dict[str, Any] | None:
+    twin, a = hub.twin, cmd.args
+    loop = asyncio.get_running_loop()
+    if cmd.type == "drive":
+        # The cockpit drives in cm/s and deg/s, model sign (> 0 turning left).
+        fut = twin.submit("drive", vxref_mps=a["vref"] / 100.0,
+                          xiref_radps=math.radians(a["xiref"]))  # fmt: skip
+    elif cmd.type in ("controller", "preset", "scenario"):
+        return await _switch(hub, cmd.type, a["name"])
+    elif cmd.type == "replay":
+        path = _recording_path(twin.record_dir, a["path"])
+        recording = await loop.run_in_executor(None, load_recording, path)
+        fut = twin.submit("replay", recording=recording)
+    else:
+        fut = twin.submit(cmd.type, **a)
+    detail = await asyncio.wrap_future(fut)
+    return detail or None
+
+
+def _recording_path(record_dir: Path, name: str) -> Path:
+    """A recording's file, which must lie in the recordings directory."""
+    base = record_dir.resolve()
+    path = (base / name).resolve()
+    if base not in path.parents or path.suffix != ".csv":
+        raise TwinError(f"replay reads only .csv recordings in {base}; got {name!r}")
+    return path
+
+
+async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
+    twin = hub.twin
+    if what == "controller":
+        if name not in hub.controllers:
+            raise TwinError(
+                f"unknown controller {name!r}; controllers: {', '.join(hub.controllers)}"
+            )
+        settings = twin.with_settings(controller=name)
+    elif what == "preset":
+        if name not in hub.presets:
+            raise TwinError(f"unknown preset {name!r}; presets: {', '.join(hub.presets)}")
+        settings = twin.with_settings(preset=name)
+    else:
+        if name not in hub.scenarios:
+            raise TwinError(
+                f"unknown scenario {name!r}; scenarios: {', '.join(sorted(hub.scenarios))}"
+            )
+        settings = twin.with_settings(scenario=str(hub.scenarios[name]))
+    async with hub.swap_lock:
+        # Building a simulation takes milliseconds to seconds: never in the loop's thread.
+        core = await asyncio.get_running_loop().run_in_executor(None, twin.factory, settings)
+        detail = await asyncio.wrap_future(twin.submit("swap", core=core, settings=settings))
+    return detail
+
+
+def _unbuilt_page() -> str:
+    return (
+        "<!doctype html><html><head><meta charset='utf-8'><title>Geeros twin</title></head>"
+        "<body><h1>The cockpit is not built</h1>"
+        "<p>Build it with <code>cd web &amp;&amp; npm ci &amp;&amp; npm run build</code>; "
+        "the twin itself runs: robot protocol at <code>/ws</code>, cockpit channel at "
+        "<code>/twin</code>.</p>"
+        "<h1 lang='fr'>Le cockpit n'est pas construit</h1>"
+        "<p lang='fr'>Construisez-le avec <code>cd web &amp;&amp; npm ci &amp;&amp; npm run "
+        "build</code> ; le jumeau fonctionne : protocole du robot sur <code>/ws</code>, "
+        "canal du cockpit sur <code>/twin</code>.</p></body></html>"
+    )
+
+
+def _index_handler(static_dir: Path) -> Callable[[web.Request], Any]:
+    async def index(request: web.Request) -> web.StreamResponse:
+        page = static_dir / "index.html"
+        if not page.is_file():
+            return web.Response(status=503, text=_unbuilt_page(), content_type="text/html")
+        return web.FileResponse(page, headers={"Cache-Control": "no-cache"})
+
+    return index
+
+
+def create_app(hub: Hub, static_dir: Path = STATIC_DIR) -> web.Application:
+    """The aiohttp application for a hub (routes ``/ws``, ``/twin``, ``/``)."""
+    app = web.Application(client_max_size=protocol.MAX_MESSAGE_BYTES)
+    app[APP_KEY] = hub
+    app.router.add_get("/ws", _robot_ws)
+    app.router.add_get("/twin", _twin_ws)
+    app.router.add_get("/", _index_handler(static_dir))
+    if (static_dir / "index.html").is_file():
+        app.router.add_static("/", static_dir, show_index=False, follow_symlinks=False)
+
+    async def on_startup(app: web.Application) -> None:
+        hub.loop = asyncio.get_running_loop()
+
+    async def on_shutdown(app: web.Application) -> None:
+        for client in [*hub.robot_clients, *hub.twin_clients]:
+            await client.ws.close(code=1001, message=b"server shutdown")
+
+    app.on_startup.append(on_startup)
+    app.on_shutdown.append(on_shutdown)
+    return app
+
+
+# ------------------------------------------------------------------ running it
+
+
+class TwinServer:
+    """A twin and its server, started and stopped from a running event loop.
+
+    Parameters
+    ----------
+    twin : Twin
+        The twin (its loop is started by :meth:`start`).
+    controllers, presets : sequence of str
+        Names the cockpit may select.
+    scenarios : mapping
+        Shipped scenario name -> file.
+    host, port : str, int
+        Where to listen (port 0: a free port, see :attr:`port`).
+    static_dir : path
+        The built cockpit.
+    """
+
+    def __init__(
+        self,
+        twin: Twin,
+        controllers: Sequence[str],
+        presets: Sequence[str],
+        scenarios: Mapping[str, Path],
+        host: str = DEFAULT_HOST,
+        port: int = DEFAULT_PORT,
+        static_dir: Path = STATIC_DIR,
+    ) -> None:
+        self.twin = twin
+        self.hub = Hub(twin, list(controllers), list(presets), dict(scenarios))
+        self.app = create_app(self.hub, static_dir)
+        self.host = host
+        self.port = port
+        self._runner: web.AppRunner | None = None
+
+    async def start(self) -> None:
+        """Listen and start the twin's loop.
+
+        Raises
+        ------
+        GeerosInputError
+            If the address is in use or cannot be bound.
+        """
+        self._runner = web.AppRunner(
+            self.app, handle_signals=False, access_log=None, shutdown_timeout=1.0
+        )
+        await self._runner.setup()
+        site = web.TCPSite(self._runner, self.host, self.port)
+        try:
+            await site.start()
+        except OSError as exc:
+            await self._runner.cleanup()
+            self._runner = None
+            if exc.errno == errno.EADDRINUSE:
+                raise GeerosInputError(tr(
+                    f"port {self.port} on {self.host} is already in use; "
+                    "choose another with --port",
+                    f"le port {self.port} sur {self.host} est déjà utilisé ; "
+                    "choisissez-en un autre avec --port",
+                )) from None  # fmt: skip
+            raise GeerosInputError(
+                tr(f"cannot listen on {self.host}:{self.port}: {exc.strerror}",
+                   f"impossible d'écouter sur {self.host}:{self.port} : {exc.strerror}")
+            ) from None  # fmt: skip
+        server = getattr(site, "_server", None)
+        sockets = getattr(server, "sockets", None) or []
+        if sockets:
+            self.port = int(sockets[0].getsockname()[1])
+        self.twin.add_listener(self.hub)
+        self.twin.start_loop()
+
+    async def stop(self) -> None:
+        """Close every connection, stop the twin's loop (a recording is saved)."""
+        if self._runner is not None:
+            await self._runner.cleanup()
+            self._runner = None
+        self.twin.remove_listener(self.hub)
+        await asyncio.get_running_loop().run_in_executor(None, self.twin.stop_loop)
+
+    @property
+    def url(self) -> str:
+        """The cockpit's URL."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}/"
+
+    @property
+    def robot_url(self) -> str:
+        """The robot protocol's URL."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"ws://{host}:{self.port}/ws"
+
+
+async def serve_until_signal(server: TwinServer, announce: Callable[[TwinServer], None]) -> None:
+    """Start ``server``, call ``announce``, run until SIGINT or SIGTERM, stop cleanly."""
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    try:
+        await server.start()
+        announce(server)
+        await stop.wait()
+        log.info("stopping")
+    finally:
+        await server.stop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.remove_signal_handler(sig)

@@ -1,0 +1,728 @@
+"""The real-time twin: one simulated robot paced by the wall clock.
+
+A dedicated thread runs the control loop: one :meth:`TwinCore.step` (a 10 ms control
+period of the engine, the plant at 1 kHz inside, in C) per period, against absolute
+deadlines on the monotonic clock, ``deadline_k = start + k * dt``, so that lateness never
+accumulates into drift. A tick that starts more than :data:`LATE_THRESHOLD_S` after its
+deadline counts as a missed deadline; it still runs at once and the following ticks keep
+their absolute deadlines, so the twin catches up. If the loop falls more than
+:data:`RESYNC_AFTER_S` behind (the machine was suspended, say), the periods it cannot
+catch up are counted as missed and skipped, and the schedule restarts from now.
+
+Everything else talks to the loop through a thread-safe command queue, drained at the
+start of each tick (:meth:`Twin.submit` returns a future), and listens to it through
+:class:`TwinListener` callbacks made from the loop thread: a :class:`Frame` every
+:data:`STATE_EVERY` ticks (50 Hz, the cockpit) and every :data:`ROBOT_EVERY` ticks (10 Hz,
+the robot's protocol), and events. Listeners must return at once (the server hands the
+frame to its event loop and formats there); network I/O never runs in the loop thread.
+
+While the twin is paused the loop keeps its period and keeps publishing the frozen
+frame; the simulated clock stops. Set-points fall back to zero after
+:data:`~geeros.server.protocol.COMMAND_TIMEOUT_S` of simulated time without a drive
+command, as on the robot.
+
+Recording writes the tick signals to CSV, time first (column ``t``, s), into a hidden
+``.part`` file renamed into place when the recording stops (so a file named ``*.csv``
+is always complete). A reset, or a controller, preset or scenario switch, ends the
+recording. Replay plays such a file back at its own pace; the live simulation is
+frozen meanwhile and continues where it was when the replay ends.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import csv
+import datetime as _dt
+import io
+import logging
+import math
+import os
+import queue
+import sys
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from geeros.errors import GeerosInputError
+from geeros.server.protocol import COMMAND_TIMEOUT_S
+from geeros.sim.references import CommandTimeout
+from geeros.sim.result import SIGNAL_UNITS
+
+log = logging.getLogger("geeros.server.twin")
+
+#: Control period (s), the program's dt.
+CONTROL_DT_S = 0.01
+#: A tick starting later than this after its deadline is a missed deadline (s): a fifth
+#: of the period, well above the scheduler's usual wake-up jitter (~0.1 ms).
+LATE_THRESHOLD_S = 0.002
+#: Beyond this lateness the loop gives up catching up and restarts its schedule (s).
+RESYNC_AFTER_S = 0.5
+#: Publish a frame for the cockpit every this many ticks (50 Hz) ...
+STATE_EVERY = 2
+#: ... and for the robot's protocol every this many ticks (10 Hz, the robot's 100 ms).
+ROBOT_EVERY = 10
+#: Thread switch interval while the twin runs (s): Python's default, 5 ms, would let a
+#: busy network thread hold the interpreter lock for half a period.
+SWITCH_INTERVAL_S = 0.0005
+
+GAIN_NAMES = ("Kp2", "Ki2", "Kpxi2", "Kixi2")
+
+
+class TwinError(GeerosInputError):
+    """A twin command that cannot be carried out (unknown controller, bad file, ...)."""
+
+
+class TwinCore(Protocol):
+    """What the twin needs from the simulation engine (``geeros.sim.engine.Simulation``)."""
+
+    def reset(self) -> None:
+        """Back to the initial state, standing still, control off."""
+        ...
+
+    def start(self) -> None:
+        """Emulated lift: control starts, integrators and estimate reset."""
+        ...
+
+    def set_references(self, vxref_mps: float, xiref_radps: float) -> None:
+        """Set-points in the model's convention (m/s, rad/s > 0 turning left)."""
+        ...
+
+    def push(
+        self,
+        force_N: float,
+        duration_s: float,
+        height_m: float | None = None,
+        direction: str = "forward",
+    ) -> None:
+        """A horizontal force on the body, from now on for ``duration_s``."""
+        ...
+
+    def set_gain_multipliers(self, **gains: float) -> None:
+        """The program's remote gain multipliers ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2``."""
+        ...
+
+    def step(self) -> Mapping[str, Any]:
+        """One control period; the tick's signals (names of ``SimResult``, ``t``, ``fallen``)."""
+        ...
+
+
+@dataclass(frozen=True)
+class TwinSettings:
+    """What a core is built from: controller, parameter preset and scenario."""
+
+    controller: str = "stock"
+    preset: str = "document"
+    scenario: str | None = None
+
+
+CoreFactory = Callable[[TwinSettings], TwinCore]
+
+
+@dataclass
+class TwinStats:
+    """Timing of the loop since it started.
+
+    Attributes
+    ----------
+    ticks : int
+        Control periods run.
+    missed : int
+        Missed deadlines: ticks started more than :data:`LATE_THRESHOLD_S` late, plus
+        periods skipped by a resynchronisation.
+    max_late_s : float
+        Largest lateness of a tick's start (s).
+    step_time_sum_s, step_time_max_s : float
+        Total and largest CPU-side duration of one tick's work (s).
+    """
+
+    ticks: int = 0
+    missed: int = 0
+    max_late_s: float = 0.0
+    step_time_sum_s: float = 0.0
+    step_time_max_s: float = 0.0
+
+    @property
+    def missed_fraction(self) -> float:
+        """``missed / ticks`` (0 before the first tick)."""
+        return self.missed / self.ticks if self.ticks else 0.0
+
+
+@dataclass(frozen=True)
+class Frame:
+    """What listeners receive: one tick's signals and the twin's status at that tick."""
+
+    tick: Mapping[str, float]
+    running: bool
+    fallen: bool
+    paused: bool
+    replaying: bool
+    recording: bool
+    missed: int
+    ticks: int
+    gains: Mapping[str, float]
+    controller: str
+    preset: str
+
+
+class TwinListener(Protocol):
+    """Callbacks from the loop thread; each must return at once."""
+
+    def on_frame(self, frame: Frame, robot: bool, state: bool) -> None:
+        """A frame due for the robot's protocol (``robot``) and/or the cockpit (``state``)."""
+        ...
+
+    def on_event(self, name: str, t: float) -> None:
+        """An event: ``start``, ``fall``, ``reset``, ``pause``, ``resume``, ``replay_end``."""
+        ...
+
+
+@dataclass
+class Recording:
+    """A CSV recording loaded for replay: column names (``t`` first) and rows."""
+
+    columns: list[str]
+    rows: np.ndarray
+    path: Path
+
+    def tick(self, k: int) -> dict[str, float]:
+        """Row ``k`` as a tick mapping."""
+        return dict(zip(self.columns, (float(v) for v in self.rows[k]), strict=True))
+
+
+def load_recording(path: str | os.PathLike[str]) -> Recording:
+    """Read a CSV written by the twin's recorder (or ``SimResult.to_csv``).
+
+    Raises
+    ------
+    TwinError
+        If the file is missing, unreadable, not time-first, empty or non-numeric.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            # Headers read "name (unit)", as SimResult.to_csv writes them.
+            header = [h.split(" (")[0].strip() for h in next(reader, None) or []]
+            if not header or header[0] not in ("t", "time"):
+                raise TwinError(f"{path.name}: not a recording (the first column must be time 't')")
+            rows = [[float(v) for v in row] for row in reader if row]
+    except OSError as exc:
+        raise TwinError(f"cannot read {path.name}: {exc.strerror}") from None
+    except ValueError as exc:
+        raise TwinError(f"{path.name}: non-numeric value ({exc})") from None
+    if not rows:
+        raise TwinError(f"{path.name}: the recording has no rows")
+    if any(len(r) != len(header) for r in rows):
+        raise TwinError(f"{path.name}: rows do not all have {len(header)} columns")
+    data = np.asarray(rows, dtype=float)
+    if not np.all(np.isfinite(data)):
+        raise TwinError(f"{path.name}: the recording holds non-finite values")
+    if np.any(np.diff(data[:, 0]) < 0):
+        raise TwinError(f"{path.name}: time is not increasing")
+    columns = ["t", *header[1:]]
+    return Recording(columns, data, path)
+
+
+class _Recorder:
+    """CSV writer of tick rows, time first, into a ``.part`` file renamed on close."""
+
+    def __init__(self, directory: Path, first: Mapping[str, Any]) -> None:
+        directory.mkdir(parents=True, exist_ok=True)
+        stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        k = 0
+        while True:
+            name = f"geeros-{stamp}{'-' + str(k) if k else ''}.csv"
+            if not (directory / name).exists():
+                break
+            k += 1
+        self.path = directory / name
+        self._part = directory / f".{name}.part"
+        self.columns = ["t"] + [key for key, v in first.items() if key != "t" and _is_number(v)]
+        self._fh: io.TextIOWrapper | None = self._part.open("w", encoding="utf-8", newline="")
+        header = [f"{c} ({SIGNAL_UNITS.get(c, 's' if c == 't' else '1')})" for c in self.columns]
+        self._fh.write(",".join(header) + "\n")
+        self.rows = 0
+
+    def write(self, tick: Mapping[str, Any]) -> None:
+        if self._fh is not None:
+            self._fh.write(",".join(f"{float(tick.get(c, math.nan)):.9g}" for c in self.columns))
+            self._fh.write("\n")
+            self.rows += 1
+
+    def close(self) -> Path:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+            os.replace(self._part, self.path)
+        return self.path
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float | np.number | bool | np.bool_)
+
+
+def _flag(value: object) -> bool:
+    return bool(value) and not (isinstance(value, float) and math.isnan(value))
+
+
+@dataclass
+class _Command:
+    kind: str
+    args: dict[str, Any] = field(default_factory=dict)
+    future: concurrent.futures.Future[dict[str, Any]] = field(
+        default_factory=concurrent.futures.Future
+    )
+
+
+class Twin:
+    """The simulated robot run in real time in its own thread.
+
+    Parameters
+    ----------
+    factory : callable
+        Builds a :class:`TwinCore` from :class:`TwinSettings` (a ``Simulation`` in
+        production). Called in the caller's thread, never in the loop.
+    settings : TwinSettings
+        The initial controller, preset and scenario.
+    record_dir : path
+        Where recordings are written; replay reads only from there.
+    dt : float
+        Control period (s).
+    late_threshold_s : float
+        Lateness beyond which a tick counts as a missed deadline (s).
+    """
+
+    def __init__(
+        self,
+        factory: CoreFactory,
+        settings: TwinSettings | None = None,
+        *,
+        record_dir: str | os.PathLike[str] = "recordings",
+        dt: float = CONTROL_DT_S,
+        late_threshold_s: float = LATE_THRESHOLD_S,
+    ) -> None:
+        self.factory = factory
+        self.settings = settings or TwinSettings()
+        self.record_dir = Path(record_dir)
+        self.dt = dt
+        self.late_threshold_s = late_threshold_s
+        self.stats = TwinStats()
+        self._core = factory(self.settings)
+        self._commands: queue.SimpleQueue[_Command] = queue.SimpleQueue()
+        self._listeners: list[TwinListener] = []
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._old_switch_interval: float | None = None
+        self._paused = False
+        self._timeout = CommandTimeout(COMMAND_TIMEOUT_S)
+        self._applied_refs = (0.0, 0.0)
+        self._gains = dict.fromkeys(GAIN_NAMES, 1.0)
+        self.servo_deg = 45.0
+        self._recorder: _Recorder | None = None
+        self._replay: Recording | None = None
+        self._replay_k = 0
+        self._replay_clock = 0.0
+        self._tick: Mapping[str, Any] = self._initial_tick()
+        self._frame = self._make_frame()
+
+    # ------------------------------------------------------------ public API
+
+    @property
+    def frame(self) -> Frame:
+        """The latest frame (safe to read from any thread)."""
+        return self._frame
+
+    def add_listener(self, listener: TwinListener) -> None:
+        """Receive frames and events (call before :meth:`start_loop`, or accept a race)."""
+        self._listeners = [*self._listeners, listener]
+
+    def remove_listener(self, listener: TwinListener) -> None:
+        self._listeners = [x for x in self._listeners if x is not listener]
+
+    def submit(self, kind: str, **args: Any) -> concurrent.futures.Future[dict[str, Any]]:
+        """Queue a command for the next tick; the future gives the ack detail or raises.
+
+        Kinds: ``start``, ``reset``, ``pause`` (``paused``), ``drive`` (``vxref_mps``,
+        ``xiref_radps``, model convention), ``push`` (``force``, ``duration``,
+        ``height``, ``direction``), ``gains`` (``Kp2`` ...), ``servo`` (``deg``),
+        ``swap`` (``core``, ``settings``), ``record`` (``action``), ``replay``
+        (``recording``).
+        """
+        cmd = _Command(kind, args)
+        if self._thread is None or not self._thread.is_alive():
+            # Not running (tests, or stopped): carry it out here, in the caller's thread.
+            self._execute(cmd)
+        else:
+            self._commands.put(cmd)
+        return cmd.future
+
+    def start_loop(self) -> None:
+        """Start the loop thread."""
+        if self._thread is not None:
+            raise RuntimeError("the twin's loop is already running")
+        self._old_switch_interval = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name="geeros-twin", daemon=True)
+        self._thread.start()
+
+    def stop_loop(self, timeout: float = 5.0) -> None:
+        """Stop the loop thread, finish a recording; idempotent."""
+        thread = self._thread
+        if thread is not None:
+            self._stop.set()
+            thread.join(timeout)
+            self._thread = None
+        if self._old_switch_interval is not None:
+            sys.setswitchinterval(self._old_switch_interval)
+            self._old_switch_interval = None
+        self._finish_recording()
+        while True:  # fail what was still queued
+            try:
+                cmd = self._commands.get_nowait()
+            except queue.Empty:
+                break
+            cmd.future.set_exception(TwinError("the twin has stopped"))
+
+    def run_ticks(self, n: int) -> None:
+        """Run ``n`` ticks at once, without pacing (tests; the loop must not be running)."""
+        if self._thread is not None:
+            raise RuntimeError("run_ticks is for a twin whose loop is not running")
+        for k in range(n):
+            self._tick_once(self.stats.ticks + k)
+            self.stats.ticks += 1
+
+    # ------------------------------------------------------------ the loop
+
+    def _run(self) -> None:
+        dt = self.dt
+        start = time.monotonic()
+        k = 0
+        stats = self.stats
+        while not self._stop.is_set():
+            deadline = start + k * dt
+            now = time.monotonic()
+            if now < deadline:
+                time.sleep(deadline - now)
+                now = time.monotonic()
+            late = now - deadline
+            if late > RESYNC_AFTER_S:
+                skipped = int(late / dt)
+                stats.missed += skipped
+                log.warning("twin loop %.0f ms behind: %d periods skipped", late * 1e3, skipped)
+                start, k = now, 0
+                late = 0.0
+            elif late > self.late_threshold_s:
+                stats.missed += 1
+            stats.max_late_s = max(stats.max_late_s, late)
+            try:
+                self._tick_once(stats.ticks)
+            except Exception:
+                # A bug in a core must not kill the server silently: log it, freeze.
+                log.exception("twin tick failed; the twin pauses")
+                self._paused = True
+            busy = time.monotonic() - now
+            stats.step_time_sum_s += busy
+            stats.step_time_max_s = max(stats.step_time_max_s, busy)
+            stats.ticks += 1
+            k += 1
+
+    def _tick_once(self, k: int) -> None:
+        while True:
+            try:
+                cmd = self._commands.get_nowait()
+            except queue.Empty:
+                break
+            self._execute(cmd)
+        if self._replay is not None:
+            if not self._paused:
+                self._advance_replay()
+        elif not self._paused:
+            self._advance_live()
+        robot, state = k % ROBOT_EVERY == 0, k % STATE_EVERY == 0
+        if robot or state:
+            self._frame = self._make_frame()
+            for listener in self._listeners:
+                listener.on_frame(self._frame, robot, state)
+
+    def _advance_live(self) -> None:
+        # The program's 2 s command timeout: set-points back to zero.
+        self._apply_references()
+        before = self._tick
+        tick = self._core.step()
+        self._tick = tick
+        if _flag(tick.get("running")) and not _flag(before.get("running")):
+            self._emit("start", tick)
+        if _flag(tick.get("fallen")) and not _flag(before.get("fallen")):
+            self._emit("fall", tick)
+        if self._recorder is not None:
+            self._recorder.write(tick)
+
+    def _advance_replay(self) -> None:
+        rec = self._replay
+        assert rec is not None
+        self._replay_clock += self.dt
+        times = rec.rows[:, 0]
+        # Tolerance of a microsecond: recorded times are printed with 9 significant digits.
+        k = int(np.searchsorted(times, self._replay_clock + 1e-6, side="right")) - 1
+        self._replay_k = max(k, 0)
+        self._tick = rec.tick(self._replay_k)
+        if self._replay_k >= len(rec.rows) - 1:
+            self._replay = None
+            self._tick = self._live_tick
+            self._emit("replay_end", self._tick)
+
+    # ------------------------------------------------------------ commands
+
+    def _execute(self, cmd: _Command) -> None:
+        try:
+            detail = getattr(self, f"_do_{cmd.kind}")(**cmd.args)
+        except (GeerosInputError, TypeError, ValueError) as exc:
+            cmd.future.set_exception(exc)
+        except AttributeError:
+            cmd.future.set_exception(TwinError(f"unknown twin command {cmd.kind!r}"))
+        else:
+            cmd.future.set_result(detail or {})
+
+    def _do_start(self) -> None:
+        self._leave_replay()
+        self._core.start()
+
+    def _do_reset(self) -> None:
+        self._leave_replay()
+        self._finish_recording()
+        self._core.reset()
+        self._clear_references()
+        self._core.set_gain_multipliers(**self._gains)
+        self._tick = self._initial_tick()
+        self._emit("reset", self._tick)
+
+    def _do_pause(self, paused: bool) -> None:
+        if paused != self._paused:
+            self._paused = paused
+            self._emit("pause" if paused else "resume", self._tick)
+
+    def _do_drive(self, vxref_mps: float | None = None, xiref_radps: float | None = None) -> None:
+        # The robot's protocol may set one set-point and keep the other; any valid
+        # command, even one setting neither, restarts the 2 s timeout (as on the robot).
+        self._timeout.command(self._live_t, vxref_mps, xiref_radps)
+        self._apply_references()
+
+    def _apply_references(self) -> None:
+        refs = self._timeout.references(self._live_t)
+        if refs != self._applied_refs:
+            self._core.set_references(*refs)
+            self._applied_refs = refs
+
+    def _clear_references(self) -> None:
+        self._timeout = CommandTimeout(COMMAND_TIMEOUT_S)
+        self._applied_refs = (0.0, 0.0)
+        self._core.set_references(0.0, 0.0)
+
+    def _do_push(
+        self, force: float, duration: float, direction: str, height: float | None = None
+    ) -> None:
+        self._core.push(force, duration, height_m=height, direction=direction)
+
+    def _do_gains(self, **gains: float) -> dict[str, Any]:
+        unknown = set(gains) - set(GAIN_NAMES)
+        if unknown:
+            raise TwinError(f"unknown gain multiplier(s) {', '.join(sorted(unknown))}")
+        self._gains.update({k: float(v) for k, v in gains.items()})
+        self._core.set_gain_multipliers(**self._gains)
+        return {"gains": dict(self._gains)}
+
+    def _do_servo(self, deg: float) -> None:
+        self.servo_deg = float(deg)
+
+    def _do_swap(self, core: TwinCore, settings: TwinSettings) -> dict[str, Any]:
+        self._leave_replay()
+        self._finish_recording()
+        self._core = core
+        self.settings = settings
+        self._clear_references()
+        core.set_gain_multipliers(**self._gains)
+        self._tick = self._initial_tick()
+        self._emit("reset", self._tick)
+        return {"controller": settings.controller, "preset": settings.preset,
+                "scenario": settings.scenario}  # fmt: skip
+
+    def _do_record(self, action: str) -> dict[str, Any]:
+        if action == "start":
+            if self._recorder is not None:
+                return {"path": str(self._recorder.path), "recording": True}
+            self._recorder = _Recorder(self.record_dir, self._live_tick)
+            return {"path": str(self._recorder.path), "recording": True}
+        if action == "stop":
+            if self._recorder is None:
+                raise TwinError("no recording in progress")
+            rows = self._recorder.rows
+            path = self._finish_recording()
+            return {"path": str(path), "rows": rows, "recording": False}
+        raise TwinError(f"record action must be 'start' or 'stop', got {action!r}")
+
+    def _do_replay(self, recording: Recording) -> dict[str, Any]:
+        self._leave_replay()
+        self._live_saved = self._tick
+        self._replay = recording
+        self._replay_k = 0
+        self._replay_clock = float(recording.rows[0, 0])
+        self._tick = recording.tick(0)
+        return {"path": str(recording.path), "rows": len(recording.rows),
+                "duration": float(recording.rows[-1, 0] - recording.rows[0, 0])}  # fmt: skip
+
+    # ------------------------------------------------------------ helpers
+
+    @property
+    def _live_tick(self) -> Mapping[str, Any]:
+        return self._live_saved if self._replay is not None else self._tick
+
+    @property
+    def _live_t(self) -> float:
+        return float(self._live_tick.get("t", 0.0))
+
+    def _leave_replay(self) -> None:
+        if self._replay is not None:
+            self._replay = None
+            self._tick = self._live_saved
+
+    def _finish_recording(self) -> Path | None:
+        recorder, self._recorder = self._recorder, None
+        if recorder is None:
+            return None
+        path = recorder.close()
+        log.info("recording saved: %s (%d rows)", path, recorder.rows)
+        return path
+
+    def _initial_tick(self) -> Mapping[str, Any]:
+        # The engine's state before its first step; a core may offer it as `initial_tick`.
+        initial = getattr(self._core, "initial_tick", None)
+        tick = initial() if callable(initial) else {"t": 0.0}
+        self._live_saved = tick
+        return tick
+
+    def _emit(self, name: str, tick: Mapping[str, Any]) -> None:
+        t = float(tick.get("t", 0.0))
+        log.info("event %s at t = %.2f s", name, t)
+        for listener in self._listeners:
+            listener.on_event(name, t)
+
+    def _make_frame(self) -> Frame:
+        tick = self._tick
+        return Frame(
+            tick=tick,
+            running=_flag(tick.get("running")),
+            fallen=_flag(tick.get("fallen")),
+            paused=self._paused,
+            replaying=self._replay is not None,
+            recording=self._recorder is not None,
+            missed=self.stats.missed,
+            ticks=self.stats.ticks,
+            gains=dict(self._gains),
+            controller=self.settings.controller,
+            preset=self.settings.preset,
+        )
+
+    def with_settings(self, **changes: Any) -> TwinSettings:
+        """The current settings with some fields changed."""
+        return replace(self.settings, **changes)
+
+
+# ---------------------------------------------------------------- the engine behind it
+
+
+def _scalar(value: Any) -> Any:
+    # The engine returns (N,) arrays for a batch; the twin runs one robot.
+    if isinstance(value, np.ndarray):
+        item = value.reshape(-1)[0] if value.size else 0.0
+        return bool(item) if value.dtype == bool else float(item)
+    return value
+
+
+class SimulationCore:
+    """The engine's :class:`~geeros.sim.engine.Simulation` (one robot) as a :class:`TwinCore`.
+
+    The configuration is the scenario's (or the engine's default), with the controller
+    and parameter preset of ``settings``, the explicit start (control waits for the
+    twin's ``start``, the emulated lift), no end time, and the engine's own command
+    timeout off: the twin applies the program's 2 s timeout itself, counting from each
+    received command (the engine would count from each change of set-point).
+
+    Raises
+    ------
+    GeerosInputError
+        Unknown controller or preset, or a bad scenario file.
+    """
+
+    def __init__(self, settings: TwinSettings) -> None:
+        from geeros.params import preset
+        from geeros.sim.engine import SimConfig, Simulation
+
+        if settings.scenario is not None:
+            try:
+                from geeros.sim.scenario import load_scenario
+            except ImportError:
+                raise TwinError("scenario files are not supported by this build") from None
+            config = load_scenario(settings.scenario).to_config()
+        else:
+            config = SimConfig()
+        config = config.with_overrides(
+            n=1, params=preset(settings.preset), controller=settings.controller,
+            start="command", command_timeout=None, duration=1e9,
+        )  # fmt: skip
+        self.sim = Simulation(config)
+        self._x0 = self.sim.x0[0].copy()
+
+    def initial_tick(self) -> dict[str, Any]:
+        """The state before the first step: initial state, everything else at 0."""
+        tick: dict[str, Any] = {"t": self.sim.t}
+        tick.update(zip(self.sim.state_names, (float(v) for v in self.sim.x[0]), strict=True))
+        tick.update(running=0.0, fallen=False)
+        return tick
+
+    def reset(self) -> None:
+        self.sim.reset()
+
+    def start(self) -> None:
+        self.sim.start()
+
+    def set_references(self, vxref_mps: float, xiref_radps: float) -> None:
+        self.sim.set_references(vxref_mps, xiref_radps)
+
+    def push(self, force_N: float, duration_s: float, height_m: float | None = None,
+             direction: str = "forward") -> None:  # fmt: skip
+        self.sim.push(force_N, duration_s, height_m=height_m, direction=direction)
+
+    def set_gain_multipliers(self, **gains: float) -> None:
+        self.sim.set_gain_multipliers(**gains)
+
+    def step(self) -> dict[str, Any]:
+        return {name: _scalar(value) for name, value in self.sim.step().items()}
+
+
+@dataclass(frozen=True)
+class Catalogue:
+    """What ``geeros serve`` offers: the core factory and the selectable names."""
+
+    factory: CoreFactory
+    controllers: list[str]
+    presets: list[str]
+    scenarios: dict[str, Path]
+
+
+#: Scenarios shipped with the package.
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def catalogue() -> Catalogue:
+    """The engine's controllers, the parameter presets and the shipped scenarios."""
+    from geeros.control.controllers import CONTROLLERS
+    from geeros.params import PRESETS
+
+    scenarios = {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+    return Catalogue(SimulationCore, list(CONTROLLERS), list(PRESETS), scenarios)
