@@ -1,0 +1,231 @@
+"""Benchmark: one closed-loop run with ``geeros.sim.simulate`` against python-control.
+
+Both runs are the same closed loop: the stock controller (Geeros.py's PI law and its
+complementary filter), the realistic sensors (encoders, sliding-window speed, IMU with
+noise, bias, low-pass filter, accelerometer contamination), the actuators (PWM, battery,
++-6 V limit) and the nonlinear plant ``GeerosModel.f``, from a 5 deg tilt, with a speed
+set-point step at 2 s and a yaw-rate step at 5 s.
+
+* **geeros**: :func:`geeros.sim.simulate` (the plant by fixed-step RK4 in C, 1 ms).
+* **python-control**: the plant as ``control.nlsys(updfcn=lambda t, x, u, params:
+  model.f(t, x, u[:2], u[2:]))`` integrated by ``control.input_output_response`` (SciPy's
+  ``solve_ivp``, RK45) over each 10 ms control period with the voltages held.
+  python-control cannot interconnect a continuous plant with a discrete controller whose
+  sensors quantise, filter and add noise, so the loop is closed period by period: the
+  engine's own :class:`~geeros.sim.engine.Simulation` runs everything between periods (the
+  same sensor, program and actuator code, the same noise draws), and only its plant
+  integration step is replaced. That keeps the comparison about the plant and loop
+  machinery, not about two different controllers.
+
+Agreement, two checks:
+
+* with every sensor and actuator effect on (the timed run), the runs agree to within a few
+  encoder counts (``TOLERANCE_QUANTISED``): the encoders (816 counts per revolution), the
+  IMU's 16-bit registers and the integer PWM are discontinuous, so an integration
+  difference of 1e-9 can move a reading across a count boundary at some tick; from then on
+  the runs differ by the stable loop's response to one count;
+* with those three quantisers off (noise, filters, contamination, saturations still on),
+  the closed loop is smooth and the runs agree to integrator precision
+  (``TOLERANCE_SMOOTH``): RK4 at 1 ms (local error ~1e-12) against RK45 at ``rtol`` =
+  1e-6, ``atol`` = 1e-9.
+
+Run: ``python benchmarks/bench_closed_loop.py [--duration 10] [--repeat 3]``; prints both
+wall-clock times, the ratio and the state difference. The goal is a ratio of at least 100.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from geeros.model.numeric import GeerosModel
+from geeros.sim.actuators import ActuatorConfig
+from geeros.sim.engine import SimConfig, Simulation, simulate
+from geeros.sim.references import Profile
+from geeros.sim.result import SimResult
+from geeros.sim.sensors import SensorConfig
+
+STATE_NAMES = ("x_m", "y_m", "psi", "theta_m", "theta", "v_m", "omega", "xi")
+
+#: Agreement with the quantisers on, per state (largest difference over the run): five
+#: encoder counts (5 x 2 pi / 816 = 0.038 rad of wheel, 1.7 mm of travel, 0.02 rad of yaw
+#: with W = 0.17 m), 0.2 deg of tilt, 5 mm/s of speed, 0.05 rad/s in the rates (the
+#: response to a count in the 10-period speed window). Observed: about a third of these.
+TOLERANCE_QUANTISED = np.array([2e-3, 2e-3, 2e-2, 3.8e-2, 3.5e-3, 5e-3, 5e-2, 5e-2])
+
+#: Agreement with the quantisers off: integrator precision (observed ~3e-8 over 10 s).
+TOLERANCE_SMOOTH = 1e-6
+
+#: python-control's solve_ivp tolerances (SciPy's defaults, rtol = 1e-3, would be less
+#: accurate than our RK4 by orders of magnitude; these are the cheapest that match it to
+#: the TOLERANCE_SMOOTH level).
+SOLVE_IVP = {"rtol": 1e-6, "atol": 1e-9}
+
+
+def scenario(duration: float = 10.0, quantisers: bool = True) -> SimConfig:
+    """The benchmark's closed loop: stock controller, sensors on, one robot.
+
+    ``quantisers=False`` turns off the encoder counts, the IMU registers and the integer
+    PWM (for the smooth agreement check); every other effect stays on.
+    """
+    return SimConfig(
+        sensors=SensorConfig(encoder_quantisation=quantisers, quantisation=quantisers),
+        actuators=ActuatorConfig(pwm=quantisers),
+        duration=duration,
+        x0=[0.0, 0.0, 0.0, 0.0, math.radians(5.0), 0.0, 0.0, 0.0],
+        controller="stock",
+        speed=Profile((0.0, 2.0, 2.0), (0.0, 0.0, 0.2)),  # 20 cm/s from 2 s
+        yaw_rate=Profile((0.0, 5.0, 5.0), (0.0, 0.0, math.radians(45.0))),  # 45 deg/s from 5 s
+        seed=7,
+        name="benchmark",
+    )
+
+
+class PythonControlSimulation(Simulation):
+    """The engine with its plant step replaced by python-control's ``input_output_response``.
+
+    Overrides the engine's per-period plant hook (``Simulation._integrate``); everything
+    else (sensors, program, actuators, events, fall detection) is the engine's code.
+    """
+
+    def __init__(self, config: SimConfig) -> None:
+        if config.delay or config.jitter or config.solver != "rk4":
+            raise ValueError("the baseline supports delay = jitter = 0 and the rk4 config only")
+        super().__init__(config)
+        model = GeerosModel(self.p0[0], variant=config.variant, backend="numpy")  # type: ignore[arg-type]
+        self.plant = ct.nlsys(
+            updfcn=lambda t, x, u, params: model.f(t, x, u[:2], u[2:]),
+            inputs=["V_RD", "V_RG", "Q_theta_m", "Q_theta", "Q_psi"],
+            states=list(self.state_names),
+            outputs=list(self.state_names),
+            name="geeros_plant",
+        )
+        self.T = np.array([0.0, config.control_dt])
+
+    def _integrate(self, u_new: np.ndarray, w: np.ndarray | None, e: np.ndarray | None) -> None:
+        x_old = self.x
+        x = x_old.copy()
+        for i in range(self.n):
+            wi = np.zeros(3) if w is None else w[i]
+            held = np.repeat(np.concatenate([u_new[i], wi])[:, None], 2, axis=1)
+            resp = ct.input_output_response(
+                self.plant, self.T, held, X0=x_old[i], solve_ivp_kwargs=SOLVE_IVP
+            )
+            x[i] = resp.states[:, -1]
+        self.u = u_new
+        self._check(x_old, x)
+
+
+def run_python_control(config: SimConfig) -> np.ndarray:
+    """The baseline run; returns the states at the control ticks, ``(n_ticks + 1, n_x)``."""
+    sim = PythonControlSimulation(config)
+    states = [sim.x[0].copy()]
+    for _ in range(sim.n_ticks):
+        sim.step()
+        states.append(sim.x[0].copy())
+    return np.array(states)
+
+
+def states_of_result(result: SimResult) -> np.ndarray:
+    """The true states at the control ticks ``t_k = k T``, ``(n_ticks + 1, n_x)``."""
+    return np.column_stack([result.signals[n][:, 0] for n in STATE_NAMES])
+
+
+def max_difference(config: SimConfig) -> np.ndarray:
+    """Largest difference per state between the two runs of ``config`` over the run.
+
+    ``simulate`` records the state at each tick ``t_k`` (``n_ticks + 1`` samples); the
+    baseline's list holds ``x0`` then the state after each period, i.e. the same instants.
+    """
+    ours = states_of_result(simulate(config))
+    base = run_python_control(config)
+    return np.max(np.abs(ours - base[: len(ours)]), axis=0)
+
+
+@dataclass
+class BenchResult:
+    """Timings (s, best of the repeats), their ratio and the agreement of the runs."""
+
+    duration: float
+    t_geeros: float
+    t_python_control: float
+    diff_quantised: np.ndarray
+    diff_smooth: np.ndarray
+
+    @property
+    def ratio(self) -> float:
+        """How many times faster ``simulate`` is than the python-control loop."""
+        return self.t_python_control / self.t_geeros
+
+    @property
+    def agree(self) -> bool:
+        """Both agreement checks pass (see the module docstring)."""
+        return bool(
+            np.all(self.diff_quantised <= TOLERANCE_QUANTISED)
+            and np.all(self.diff_smooth <= TOLERANCE_SMOOTH)
+        )
+
+
+def run(duration: float = 10.0, repeat: int = 3) -> BenchResult:
+    """Time both runs (sensors on) and check their agreement, quantised and smooth."""
+    config = scenario(duration)
+    simulate(config.with_overrides(duration=0.1))  # warm-up: C kernels compiled and loaded
+    t_geeros = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        res = simulate(config)
+        t_geeros = min(t_geeros, time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    base = run_python_control(config)
+    t_base = time.perf_counter() - t0  # one run: it is long and varies little
+    ours = states_of_result(res)
+    diff_q = np.max(np.abs(ours - base[: len(ours)]), axis=0)
+    diff_s = max_difference(scenario(duration, quantisers=False))
+    return BenchResult(duration, t_geeros, t_base, diff_q, diff_s)
+
+
+def profile_simulate(duration: float = 10.0, top: int = 12) -> str:
+    """Where ``simulate`` spends its time: cProfile's top functions by own time."""
+    import cProfile
+    import io
+    import pstats
+
+    config = scenario(duration)
+    simulate(config.with_overrides(duration=0.1))
+    prof = cProfile.Profile()
+    prof.runcall(simulate, config)
+    out = io.StringIO()
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(top)
+    return out.getvalue()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated time (s)")
+    parser.add_argument("--repeat", type=int, default=3, help="timed repeats of simulate (best)")
+    parser.add_argument("--profile", action="store_true", help="also profile simulate")
+    args = parser.parse_args(argv)
+    r = run(args.duration, args.repeat)
+    print(f"closed loop, {r.duration:g} s simulated, stock controller, sensors on")
+    print(f"  geeros.sim.simulate (C RK4, 1 ms)          : {r.t_geeros * 1e3:9.1f} ms")
+    print(f"  python-control input_output_response (RK45): {r.t_python_control * 1e3:9.1f} ms")
+    print(f"  ratio: {r.ratio:.1f}x (goal: >= 100x)")
+    for label, diff in (("quantisers on ", r.diff_quantised), ("quantisers off", r.diff_smooth)):
+        print(
+            f"  largest difference, {label}: "
+            + ", ".join(f"{n} {d:.1e}" for n, d in zip(STATE_NAMES, diff, strict=True))
+        )
+    print(f"  trajectories agree within tolerance: {'yes' if r.agree else 'NO'}")
+    if args.profile:
+        print(profile_simulate(args.duration))
+    return 0 if r.agree else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
