@@ -161,7 +161,7 @@ class StateFeedbackController(_Multipliers):
         self.reset(self.K_b_in.shape[0] if self.K_b_in.ndim == 2 else 1)
 
     def reset(self, n: int) -> None:
-        for K, w in ((self.K_b_in, 4), (self.K_y_in, 2)):
+        for K in (self.K_b_in, self.K_y_in):
             if K.ndim == 2 and K.shape[0] != n:
                 raise GeerosInputError(f"gains given for {K.shape[0]} robots, batch has {n}")
         self.n = n

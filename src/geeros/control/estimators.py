@@ -75,7 +75,9 @@ class ComplementaryFilter:
 def kalman_gain(
     A: np.ndarray, C: np.ndarray, Qn: np.ndarray, Rn: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Steady-state Kalman gain (filter form) and prior covariance for ``x+ = A x + w``, ``y = C x + v``.
+    """Steady-state Kalman gain (filter form) and prior covariance.
+
+    For ``x+ = A x + w``, ``y = C x + v`` with covariances ``Qn``, ``Rn``:
 
     ``P`` solves the discrete algebraic Riccati equation
     ``P = A P A' - A P C' (C P C' + Rn)^-1 C P A' + Qn`` and ``K = P C' (C P C' + Rn)^-1``,
@@ -91,7 +93,8 @@ class KalmanFilter:
 
     Designed on the zero-order-hold discretisation (period ``dt``) of the linearised plant
     (:func:`geeros.linear.linearize`, upright) with input ``V_x``; measurements
-    ``[thetames (as theta), gyro, vx]``. One design per distinct parameter set in the batch.
+    ``[thetames (as theta), vx (as v_m), gyro (as omega)]``, in the state order. One design
+    per distinct parameter set in the batch.
 
     Parameters
     ----------
@@ -114,8 +117,16 @@ class KalmanFilter:
 
     name = "kalman"
 
-    def __init__(self, params: Any, dt: float, sigma_theta: float = 0.02, sigma_gyro: float = 0.005,
-                 sigma_vx: float = 0.01, sigma_V: float = 0.3, sigma_state: float = 1e-4) -> None:  # fmt: skip
+    def __init__(
+        self,
+        params: Any,
+        dt: float,
+        sigma_theta: float = 0.02,
+        sigma_gyro: float = 0.005,
+        sigma_vx: float = 0.01,
+        sigma_V: float = 0.3,
+        sigma_state: float = 1e-4,
+    ) -> None:
         import control as ct
 
         from geeros.linear import linearize
@@ -131,7 +142,7 @@ class KalmanFilter:
         unique = list(dict.fromkeys(keys))
         self.index = np.array([unique.index(k) for k in keys])
         self.C = np.eye(3)
-        Rn = np.diag([sigma_theta**2, sigma_gyro**2, sigma_vx**2])
+        Rn = np.diag([sigma_theta**2, sigma_vx**2, sigma_gyro**2])  # y = [theta, v_m, omega]
         A_list, B_list, K_list = [], [], []
         for k in unique:
             p = plist[keys.index(k)]
@@ -164,7 +175,7 @@ class KalmanFilter:
     def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
                dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         prior = np.einsum("nij,nj->ni", self.A, self.z) + self.B * V_x[:, None]
-        y = np.stack([thetames, gyro, vx], axis=1)
+        y = np.stack([thetames, vx, gyro], axis=1)  # in the state order theta, v_m, omega
         self.z = prior + np.einsum("nij,nj->ni", self.K, y - prior)
         return self.z[:, 0], self.z[:, 2]
 

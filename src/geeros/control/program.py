@@ -140,7 +140,10 @@ class ControlProgram:
         meas = Measurements(t=t, thetames=thetames, omega=gyro, omega_RD=omega_RD,
                             omega_RG=omega_RG, vx=vx, xi=xi, theta_m=theta_m, psi=psi,
                             theta_est=theta_est, omega_est=omega_est)  # fmt: skip
-        V = np.asarray(self.controller.step(meas, References(vxref, xiref), dt2), float)
+        # dt2 is a float, or an (N,) array when the period jitters per robot; the laws here
+        # are elementwise in it.
+        step = self.controller.step
+        V = np.asarray(step(meas, References(vxref, xiref), dt2), dtype=np.float64)  # type: ignore[arg-type]
         V_cmd = np.where(self.running[:, None], V, 0.0)
         return ProgramOutput(V_cmd=V_cmd, theta_est=theta_est, omega_est=omega_est,
                              started=started, fell=fell)  # fmt: skip
@@ -176,8 +179,8 @@ def stock_closed_loop(params: ParameterSet, gains: dict[str, float] | None = Non
     --------
     >>> from geeros.params import preset
     >>> ev = np.linalg.eigvals(stock_closed_loop(preset("document")).A)
-    >>> sorted(np.round(ev[np.abs(ev.imag) > 0.5], 2).tolist(), key=lambda z: (z.real, z.imag))
-    [(-9.21-9.7j), (-9.21+9.7j), (-1.09-1.04j), (-1.09+1.04j)]
+    >>> sorted(np.round(ev, 2).tolist(), key=lambda z: (z.real, z.imag))  # balance, yaw
+    [(-9.21-9.7j), (-9.21+9.7j), (-5.7-1.78j), (-5.7+1.78j), (-1.09-1.04j), (-1.09+1.04j)]
     """
     from geeros.linear import T_VX_VPSI, linearize
 

@@ -166,6 +166,14 @@ class SimConfig:
         return n
 
 
+def _address(fn: Any) -> int:
+    """Address of a C function of the kernel library (to call it with raw pointers)."""
+    addr = ctypes.cast(fn, ctypes.c_void_p).value
+    if addr is None:
+        raise OSError("null C function pointer")
+    return int(addr)
+
+
 class _TickKernels:
     """Derivative and IMU at the tick: one C call per robot for small batches, else NumPy."""
 
@@ -180,8 +188,8 @@ class _TickKernels:
             vp = ctypes.c_void_p
             rhs_proto = ctypes.CFUNCTYPE(None, vp, vp, vp, vp, vp)
             name = "geeros_rigid_rhs" if model.variant == "rigid" else "geeros_inductance_rhs"
-            self._rhs = rhs_proto(ctypes.cast(getattr(lib, name), vp).value)
-            self._imu = rhs_proto(ctypes.cast(lib.geeros_imu, vp).value)
+            self._rhs = rhs_proto(_address(getattr(lib, name)))
+            self._imu = rhs_proto(_address(lib.geeros_imu))
             self.x = np.zeros((n, self.nx))
             self.u = np.zeros((n, 2))
             self.w = np.zeros((n, 3))
@@ -197,7 +205,7 @@ class _TickKernels:
             vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
             proto = ctypes.CFUNCTYPE(None, lg, lg, db, vp, vp, lg, vp, lg, vp, lg)
             name = "geeros_rigid_rk4" if model.variant == "rigid" else "geeros_inductance_rk4"
-            self._rk4 = proto(ctypes.cast(getattr(lib, name), vp).value)
+            self._rk4 = proto(_address(getattr(lib, name)))
 
     def rk4(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None, p: np.ndarray, h: float,
             nsteps: int) -> np.ndarray:  # fmt: skip
@@ -529,7 +537,8 @@ class Simulation:
                 if t1 <= t0:
                     continue
 
-                def f(_t: float, y: np.ndarray, ui: np.ndarray = ui) -> np.ndarray:
+                def f(_t: float, y: np.ndarray, ui: np.ndarray = ui, wi: np.ndarray = wi,
+                      pi: np.ndarray = pi) -> np.ndarray:  # fmt: skip
                     return rhs(y, ui, wi, pi)
 
                 sol = solve_ivp(f, (t0, t1), xi, method=c.method, rtol=c.rtol, atol=c.atol)

@@ -20,6 +20,7 @@ A profile is a list of segments, applied in time order, each starting at ``t`` (
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -104,7 +105,7 @@ class Profile:
                     )
                 ts = [_num(x, f"{name}.t") for x in t]
                 vs = [_num(x, f"{name}.value") * scale for x in vals]
-                if any(b < a for a, b in zip(ts, ts[1:], strict=False)) or not ts:
+                if any(b < a for a, b in itertools.pairwise(ts)) or not ts:
                     raise GeerosInputError(f"{name}.t must be a non-empty, non-decreasing list")
                 _check_order(times, ts[0], name)
                 times += [ts[0], *ts]

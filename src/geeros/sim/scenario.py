@@ -170,7 +170,8 @@ def _find_line(text: str, path: Sequence[str | int]) -> int | None:
     keys = [k for k in path if isinstance(k, str)]
     index = next((k for k in path if isinstance(k, int)), None)
     header_re = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.\s\"-]+?)\s*\]\]?")
-    current, count, header_line = "", {}, None
+    current, header_line = "", None
+    count: dict[str, int] = {}
     candidates = [(".".join(keys[:j]), keys[j:]) for j in range(len(keys), -1, -1)]
     best: int | None = None
     for lineno, line in enumerate(text.splitlines(), start=1):
@@ -267,8 +268,11 @@ class _Validator:
                                     "setpoint", "disturbance"))  # fmt: skip
         if "scenario" not in top:
             raise self.error(("scenario",), "missing table [scenario] (name, duration)")
-        sc = self.table(top["scenario"], ("scenario",),
-                        ("name", "description_en", "description_fr", "duration", "seed"))  # fmt: skip
+        sc = self.table(
+            top["scenario"],
+            ("scenario",),
+            ("name", "description_en", "description_fr", "duration", "seed"),
+        )
         for key in ("name", "duration"):
             if key not in sc:
                 raise self.error(("scenario",), f"missing key {key!r}")
@@ -312,8 +316,21 @@ class _Validator:
             raise self.error(("params", bad) if bad else ("params",), msg) from None
 
     def model(self, table: Any) -> dict[str, Any]:
-        t = self.table(table, ("model",), ("variant", "physics_dt", "control_dt", "solver",
-                                           "method", "rtol", "atol", "delay", "jitter"))  # fmt: skip
+        t = self.table(
+            table,
+            ("model",),
+            (
+                "variant",
+                "physics_dt",
+                "control_dt",
+                "solver",
+                "method",
+                "rtol",
+                "atol",
+                "delay",
+                "jitter",
+            ),
+        )
         out: dict[str, Any] = {}
         if "variant" in t:
             out["variant"] = self.string(
@@ -325,8 +342,12 @@ class _Validator:
             out["method"] = self.string(
                 t["method"], ("model", "method"), ("RK45", "DOP853", "Radau", "LSODA")
             )
-        for key, low, high in (("physics_dt", 0.0, 0.1), ("control_dt", 0.0, 1.0), ("rtol", 0.0, 1.0),
-                               ("atol", 0.0, 1.0)):  # fmt: skip
+        for key, low, high in (
+            ("physics_dt", 0.0, 0.1),
+            ("control_dt", 0.0, 1.0),
+            ("rtol", 0.0, 1.0),
+            ("atol", 0.0, 1.0),
+        ):
             if key in t:
                 out[key] = self.number(t[key], ("model", key), low, high, strict_low=True)
         for key in ("delay", "jitter"):
@@ -356,8 +377,9 @@ class _Validator:
         if "start" in t:
             out["start"] = self.string(t["start"], ("program", "start"), START_MODES)
         if "command_timeout" in t:
-            out["command_timeout"] = self.number(t["command_timeout"], ("program", "command_timeout"),
-                                                 0.0, None, True)  # fmt: skip
+            out["command_timeout"] = self.number(
+                t["command_timeout"], ("program", "command_timeout"), 0.0, None, True
+            )
         mult = {k: self.number(t[k], ("program", k)) for k in MULTIPLIERS if k in t}
         if mult:
             out["multipliers"] = mult
@@ -459,7 +481,7 @@ class _Validator:
             segs = t[key]
             if not isinstance(segs, list) or not all(isinstance(s, Mapping) for s in segs):
                 raise self.error(
-                    ("setpoint", key), "must be an array of tables [[setpoint.%s]]" % key
+                    ("setpoint", key), f"must be an array of tables [[setpoint.{key}]]"
                 )
             for k, seg in enumerate(segs):
                 self.table(seg, ("setpoint", key, k), ("t", "value", "ramp_to", "duration"))
@@ -480,12 +502,28 @@ class _Validator:
         t = self.table(table, ("disturbance",), ("push", "payload"))
         out: dict[str, Any] = {}
         specs = {
-            "push": (Push, {"t": (0.0, False), "force_N": (0.0, False), "duration_s": (0.0, True),
-                            "height_m": (0.0, False), "lateral_offset_m": (None, False)},
-                     ("t", "force_N", "duration_s")),
-            "payload": (Payload, {"t": (0.0, False), "mass_kg": (0.0, True), "height_m": (0.0, False),
-                                  "offset_m": (None, False)}, ("t", "mass_kg", "height_m")),
-        }  # fmt: skip
+            "push": (
+                Push,
+                {
+                    "t": (0.0, False),
+                    "force_N": (0.0, False),
+                    "duration_s": (0.0, True),
+                    "height_m": (0.0, False),
+                    "lateral_offset_m": (None, False),
+                },
+                ("t", "force_N", "duration_s"),
+            ),
+            "payload": (
+                Payload,
+                {
+                    "t": (0.0, False),
+                    "mass_kg": (0.0, True),
+                    "height_m": (0.0, False),
+                    "offset_m": (None, False),
+                },
+                ("t", "mass_kg", "height_m"),
+            ),
+        }
         for key, (cls, numeric, required) in specs.items():
             if key not in t:
                 continue

@@ -187,8 +187,11 @@ class NoiseSource:
     def next(self) -> np.ndarray:
         """The next tick's standard normals, ``(N, NOISE_CHANNELS)``."""
         if self._k >= self._block.shape[1]:
-            self._block = np.stack([g.standard_normal((NOISE_BLOCK, NOISE_CHANNELS))
-                                    for g in self._rngs]) if self._rngs else self._block  # fmt: skip
+            self._block = (
+                np.stack([g.standard_normal((NOISE_BLOCK, NOISE_CHANNELS)) for g in self._rngs])
+                if self._rngs
+                else self._block
+            )
             self._k = 0
         z = self._block[:, self._k, :]
         self._k += 1
