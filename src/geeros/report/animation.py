@@ -7,8 +7,10 @@ Top view: the path so far, the track of width ``W`` with its two wheels, and the
 Text is limited to symbols and units so one animation serves both report languages.
 
 Frames are taken every ``1/fps`` s of simulated time (at most ``max_frames``, evenly
-spread), drawn on an Agg canvas and encoded by matplotlib's ``PillowWriter``: a 15 s run
-at 12 frames per second is 180 small frames, a few seconds of encoding.
+spread) and drawn on an Agg canvas by blitting: the axes are drawn once, each frame redraws
+only the robot. The frames are encoded by Pillow, as matplotlib's ``PillowWriter`` does,
+but without its full redraw per frame (which spends most of its time laying out tick
+labels): a 15 s run at 12 frames per second, 181 frames, takes a couple of seconds.
 """
 
 from __future__ import annotations
@@ -18,10 +20,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.animation import PillowWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
+from PIL import Image
 
 from geeros.errors import GeerosInputError
 
@@ -103,27 +105,33 @@ def write_animation(
     idx = frame_indices(t, fps, max_frames)
     playback_fps = fps if len(idx) < max_frames else len(idx) / max(float(t[-1] - t[0]), 1e-9)
 
-    fig = Figure(figsize=(8.0, 3.5), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = Figure(figsize=(8.0, 3.5))
+    canvas = FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.14, top=0.95, wspace=0.25)
     ax_side = fig.add_subplot(1, 2, 1)
     ax_top = fig.add_subplot(1, 2, 2)
 
-    # Side view: follow the robot horizontally, fixed height.
+    # Side view in coordinates that follow the robot (static axes, so frames can be blitted):
+    # the ground's marks, every 5 cm, move backwards as the robot rolls forwards.
+    half_side = max(0.25, 1.5 * a)
     ax_side.set_aspect("equal")
-    ax_side.set_ylim(-0.02, a + 2 * R + 0.02)
-    ax_side.set_xlabel("s = R theta_m (m)")
+    ax_side.set_xlim(-half_side, half_side)
+    ax_side.set_ylim(-0.03, a + 2 * R + 0.02)
+    ax_side.set_xlabel("s - s(t) (m)")
     ax_side.set_ylabel("z (m)")
     ax_side.axhline(0.0, color="k", linewidth=1.0)
-    wheel = Circle((0.0, R), R, facecolor="0.85", edgecolor="k")
+    (ground,) = ax_side.plot([], [], "k-", linewidth=1.0, animated=True)
+    wheel = Circle((0.0, R), R, facecolor="0.85", edgecolor="k", animated=True)
     ax_side.add_patch(wheel)
-    (spoke,) = ax_side.plot([], [], "k-", linewidth=1.5)
-    body = Polygon(np.zeros((4, 2)), closed=True, facecolor="tab:blue", alpha=0.7, edgecolor="k")
+    (spoke,) = ax_side.plot([], [], "k-", linewidth=1.5, animated=True)
+    body = Polygon(
+        np.zeros((4, 2)), closed=True, facecolor="tab:blue", alpha=0.7, edgecolor="k", animated=True
+    )
     ax_side.add_patch(body)
-    clock = ax_side.text(0.02, 0.95, "", transform=ax_side.transAxes, va="top")
+    clock = ax_side.text(0.02, 0.95, "", transform=ax_side.transAxes, va="top", animated=True)
 
-    # Top view: whole path extent, fixed.
+    # Top view: the whole path's extent, same span on both axes (equal aspect, fixed limits).
     x, y, psi = sig["x_m"], sig["y_m"], sig["psi"]
-    # Same span on both axes, so an equal aspect needs no limit adjustment.
     half = max(float(np.ptp(x)), float(np.ptp(y))) / 2 + W + 0.05
     cx, cy = (float(np.min(x)) + float(np.max(x))) / 2, (float(np.min(y)) + float(np.max(y))) / 2
     ax_top.set_aspect("equal")
@@ -132,23 +140,46 @@ def write_animation(
     ax_top.set_xlabel("x (m)")
     ax_top.set_ylabel("y (m)")
     ax_top.grid(True, alpha=0.3)
-    (trail,) = ax_top.plot([], [], color="tab:blue", linewidth=1.0)
-    chassis = Polygon(np.zeros((4, 2)), closed=True, facecolor="tab:blue", alpha=0.5, edgecolor="k")
+    (trail,) = ax_top.plot([], [], color="tab:blue", linewidth=1.0, animated=True)
+    chassis = Polygon(
+        np.zeros((4, 2)), closed=True, facecolor="tab:blue", alpha=0.5, edgecolor="k", animated=True
+    )
     ax_top.add_patch(chassis)
-    (wheels,) = ax_top.plot([], [], "k-", linewidth=3.0)
-    (heading,) = ax_top.plot([], [], "r-", linewidth=1.5)
+    (wheels,) = ax_top.plot([], [], "k-", linewidth=3.0, animated=True)
+    (heading,) = ax_top.plot([], [], "r-", linewidth=1.5, animated=True)
+    moving = [
+        (ax_side, (ground, wheel, spoke, body, clock)),
+        (ax_top, (trail, chassis, wheels, heading)),
+    ]
 
-    writer = PillowWriter(fps=max(1, round(playback_fps)))
+    # Blitting: the static background is drawn once; each frame redraws only the robot.
+    fig.set_dpi(dpi)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    size = canvas.get_width_height()
+    frames: list[Image.Image] = []
+    for k in idx:
+        _draw_side(
+            ground, wheel, spoke, body, s[k], sig["theta"][k], sig["theta_m"][k], R, a, half_side
+        )
+        clock.set_text(f"t = {t[k]:.2f} s")
+        _draw_top(trail, chassis, wheels, heading, x[: k + 1], y[: k + 1], psi[k], W)
+        canvas.restore_region(background)
+        for ax, artists in moving:
+            for artist in artists:
+                ax.draw_artist(artist)
+        rgba = Image.frombuffer("RGBA", size, bytes(canvas.buffer_rgba()), "raw", "RGBA", 0, 1)
+        # One adaptive palette per frame, as matplotlib's PillowWriter lets Pillow do.
+        frames.append(rgba.convert("RGB").quantize(colors=64, method=Image.Quantize.MEDIANCUT))
     tmp = out.with_name(f".tmp-{out.name}")  # keeps .gif: Pillow picks the format by suffix
     try:
-        with writer.saving(fig, str(tmp), dpi):
-            for k in idx:
-                _draw_side(
-                    ax_side, wheel, spoke, body, s[k], sig["theta"][k], sig["theta_m"][k], R, a
-                )
-                clock.set_text(f"t = {t[k]:.2f} s")
-                _draw_top(trail, chassis, wheels, heading, x[: k + 1], y[: k + 1], psi[k], W)
-                writer.grab_frame()
+        frames[0].save(
+            tmp,
+            save_all=True,
+            append_images=frames[1:],
+            loop=0,
+            duration=round(1000.0 / playback_fps),
+        )
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)
@@ -156,7 +187,7 @@ def write_animation(
 
 
 def _draw_side(
-    ax: Any,
+    ground: Any,
     wheel: Circle,
     spoke: Any,
     body: Polygon,
@@ -165,16 +196,20 @@ def _draw_side(
     theta_m: float,
     R: float,
     a: float,
+    half: float,
 ) -> None:
-    wheel.center = (s, R)
+    # Robot-following frame: the axle at x = 0; ground marks at multiples of 5 cm of s.
+    marks = np.arange(np.floor((s - half) / 0.05), np.ceil((s + half) / 0.05) + 1) * 0.05 - s
+    gx = np.repeat(marks, 3)
+    gy = np.tile([0.0, -0.015, np.nan], len(marks))
+    ground.set_data(gx, gy)
+    wheel.center = (0.0, R)
     # The wheel turns clockwise on the plot when rolling towards +s.
-    spoke.set_data([s, s + R * np.sin(theta_m)], [R, R + R * np.cos(theta_m)])
+    spoke.set_data([0.0, R * np.sin(theta_m)], [R, R + R * np.cos(theta_m)])
     up = np.array([np.sin(theta), np.cos(theta)])
     side = np.array([np.cos(theta), -np.sin(theta)]) * BODY_DEPTH / 2
-    axle = np.array([s, R])
+    axle = np.array([0.0, R])
     body.set_xy(np.array([axle - side, axle + side, axle + side + a * up, axle - side + a * up]))
-    half = max(0.3, 1.5 * a)
-    ax.set_xlim(s - half, s + half)
 
 
 def _draw_top(

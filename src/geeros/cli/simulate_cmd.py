@@ -1,0 +1,260 @@
+"""``geeros simulate SCENARIO``: run a scenario, write its report, print the summary.
+
+Exit codes: 0 when the run completes (a fall is a result, reported as such), 2 for bad
+input (missing or malformed scenario, bad option, an output directory that is not ours),
+1 for an internal failure. Nothing is written before the inputs are checked, and the
+report appears all at once (:func:`geeros.report.report.write_report`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TextIO
+
+from geeros.errors import GeerosInputError
+from geeros.i18n import tr
+
+#: Show progress only for runs that last longer than this (wall-clock s).
+PROGRESS_AFTER_S = 2.0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``simulate`` command."""
+    p = subparsers.add_parser(
+        "simulate",
+        help=tr("run a scenario and write its report", "simuler un scénario et écrire son rapport"),
+        description=tr(
+            "Closed-loop simulation of a scenario (file, or a shipped name: default, balance, "
+            "push, figure8, payload, fall), then a report with plots and an animation.",
+            "Simulation en boucle fermée d'un scénario (fichier, ou nom fourni : default, "
+            "balance, push, figure8, payload, fall), puis un rapport avec courbes et animation.",
+        ),
+    )
+    p.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help=tr("scenario file or shipped name", "fichier de scénario ou nom fourni"),
+    )
+    p.add_argument(
+        "--controller",
+        choices=("stock", "lqr", "place"),
+        help=tr(
+            "controller (default: the scenario's)", "correcteur (par défaut : celui du scénario)"
+        ),
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help=tr(
+            "report directory (default: out/<scenario name>)",
+            "dossier du rapport (par défaut : out/<nom du scénario>)",
+        ),
+    )
+    p.add_argument(
+        "--duration", type=float, metavar="S", help=tr("simulated time (s)", "durée simulée (s)")
+    )
+    p.add_argument("--seed", type=int, metavar="N", help=tr("noise seed", "graine du bruit"))
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help=tr("override one parameter (repeatable)", "modifier un paramètre (répétable)"),
+    )
+    p.add_argument(
+        "--ideal-sensors",
+        action="store_true",
+        help=tr(
+            "exact measurements (no noise, filter, quantisation)",
+            "mesures exactes (sans bruit, filtre ni quantification)",
+        ),
+    )
+    p.add_argument(
+        "--no-animation",
+        action="store_true",
+        help=tr("skip the animation (faster)", "sans animation (plus rapide)"),
+    )
+    # Also accepted after the command; SUPPRESS keeps a `geeros --lang fr simulate` intact.
+    p.add_argument(
+        "--lang",
+        choices=("en", "fr"),
+        default=argparse.SUPPRESS,
+        help=tr("language of messages", "langue des messages"),
+    )
+    p.add_argument(
+        "--report-lang",
+        choices=("en", "fr", "both"),
+        default="both",
+        help=tr("report language(s)", "langue(s) du rapport"),
+    )
+    p.add_argument(
+        "--format",
+        choices=("text", "json"),
+        default="text",
+        help=tr("summary format on stdout", "format du résumé sur la sortie standard"),
+    )
+    p.set_defaults(func=run)
+
+
+class Progress:
+    """An updating ``[#####     ] 45 %`` line on a stream, shown once a run is slow."""
+
+    def __init__(self, stream: TextIO, after_s: float = PROGRESS_AFTER_S, width: int = 30) -> None:
+        self.stream = stream
+        self.after_s = after_s
+        self.width = width
+        self.t0 = time.monotonic()
+        self.shown = False
+
+    def __call__(self, fraction: float) -> None:
+        elapsed = time.monotonic() - self.t0
+        if elapsed < self.after_s and not self.shown:
+            return
+        self.shown = True
+        filled = round(self.width * min(max(fraction, 0.0), 1.0))
+        bar = "#" * filled + " " * (self.width - filled)
+        label = tr("simulating", "simulation")
+        self.stream.write(f"\r{label} [{bar}] {100 * fraction:5.1f} %  {elapsed:5.1f} s")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the progress line (if one was shown)."""
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    """The command's handler: 0 done, 2 bad input (raised), 1 internal failure."""
+    try:
+        return _run(args)
+    except GeerosInputError:
+        raise  # the CLI turns it into a message and exit code 2
+    except Exception as exc:  # an internal failure: say so, keep the trace for a bug report
+        traceback.print_exc(file=sys.stderr)
+        sys.stderr.write(
+            tr(f"geeros: internal error: {exc}\n", f"geeros : erreur interne : {exc}\n")
+        )
+        return 1
+
+
+def _run(args: argparse.Namespace) -> int:
+    from geeros.report.report import check_out_dir, write_report
+    from geeros.sim.engine import simulate
+    from geeros.sim.scenario import load_scenario
+    from geeros.sim.sensors import SensorConfig
+
+    # 1. Inputs: scenario, options, output directory; nothing written yet.
+    scenario = load_scenario(args.scenario)
+    config = scenario.to_config(
+        controller=args.controller, seed=args.seed, duration=args.duration, set=args.set
+    )
+    if args.ideal_sensors:
+        config = config.with_overrides(sensors=SensorConfig(ideal=True))
+    out_dir = check_out_dir(Path(args.out) if args.out else Path("out") / scenario.name)
+
+    # 2. The run, with progress on stderr when it is slow.
+    progress = Progress(sys.stderr)
+    t0 = time.monotonic()
+    try:
+        result = simulate(config, progress=progress)
+    finally:
+        progress.close()
+    run_s = time.monotonic() - t0
+
+    # 3. The report, all at once.
+    sys.stderr.write(tr("writing the report...\n", "écriture du rapport...\n"))
+    files = write_report(
+        result, out_dir, lang=args.report_lang, scenario=scenario, animation=not args.no_animation
+    )
+    metrics = result.metrics()
+    if args.format == "json":
+        print(
+            json.dumps(
+                _json_summary(scenario.name, result, metrics, files, run_s),
+                indent=2,
+                ensure_ascii=False,
+            )
+        )
+    else:
+        print(format_summary(scenario.name, result, metrics, files.main, run_s), end="")
+    return 0
+
+
+def _json_summary(
+    name: str, result: Any, metrics: list[dict[str, Any]], files: Any, run_s: float
+) -> dict[str, Any]:
+    from geeros.report.report import _json_safe
+
+    return _json_safe(
+        {
+            "scenario": name,
+            "status": [str(s) for s in result.status],
+            "metrics": metrics,
+            "report": str(files.main),
+            "out_dir": str(files.out_dir),
+            "wall_time_s": run_s,
+        }
+    )
+
+
+def _value(x: Any, fmt: str, scale: float = 1.0) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return format(float(x) * scale, fmt)
+
+
+def format_summary(
+    name: str, result: Any, metrics: list[dict[str, Any]], report: Path, run_s: float
+) -> str:
+    """The summary printed after a run, in the current language."""
+    c = result.meta.get("controller", "?")
+    sim_s = float(result.t[-1])
+    lines = [
+        tr(
+            f"Scenario {name}: {sim_s:.2f} s simulated in {run_s:.2f} s, controller {c}",
+            f"Scénario {name} : {sim_s:.2f} s simulées en {run_s:.2f} s, correcteur {c}",
+        ),
+    ]
+    rows: list[tuple[str, Callable[[dict[str, Any]], str]]] = [
+        (tr("max tilt (deg)", "inclinaison max (deg)"), lambda m: _value(m["max_tilt_deg"], ".2f")),
+        (
+            tr("settling time (s)", "temps d'établissement (s)"),
+            lambda m: _value(m["settling_time_s"], ".2f"),
+        ),
+        (
+            tr("speed error RMS (cm/s)", "erreur de vitesse eff. (cm/s)"),
+            lambda m: _value(m["speed_rms_error"], ".2f", 100.0),
+        ),
+        (
+            tr("yaw-rate error RMS (deg/s)", "erreur de lacet eff. (deg/s)"),
+            lambda m: _value(m["yaw_rate_rms_error"], ".2f", 180.0 / math.pi),
+        ),
+        (tr("peak voltage (V)", "tension max (V)"), lambda m: _value(m["peak_voltage"], ".2f")),
+        (
+            tr("time saturated (s)", "temps en saturation (s)"),
+            lambda m: _value(m["saturation_time_s"], ".2f"),
+        ),
+    ]
+    for i, m in enumerate(metrics):
+        prefix = f"  {tr('robot', 'robot')} {i}: " if len(metrics) > 1 else "  "
+        status = str(result.status[i])
+        if m["fell"]:
+            when = _value(m["fall_time_s"], ".2f")
+            outcome = tr(f"FELL at t = {when} s", f"CHUTE à t = {when} s")
+        elif status == "diverged":
+            outcome = tr("DIVERGED (numerical failure)", "DIVERGENCE (échec numérique)")
+        else:
+            outcome = tr("stayed up", "resté debout")
+        lines.append(prefix + outcome)
+        width = max(len(label) for label, _ in rows)
+        lines += [f"    {label:<{width}}  {fn(m)}" for label, fn in rows]
+    lines.append(tr(f"Report: {report}", f"Rapport : {report}"))
+    return "\n".join(lines) + "\n"
