@@ -127,7 +127,7 @@ def generate_c() -> str:
             out.append(f"    out[{k}] = {printer.doprint(expr)};")
         out.append("}")
         out.append("")
-    out.append(_RK4_C)
+    out.append(_RK4_C.replace("NP", str(len(s.PARAM_SYMBOLS))))
     return "\n".join(out)
 
 
@@ -167,6 +167,27 @@ void geeros_rigid_rk4(long N, long nsteps, double h, double *x, const double *u,
 void geeros_inductance_rk4(long N, long nsteps, double h, double *x, const double *u, long su,
                            const double *w, long sw, const double *p, long sp) {
     rk4_batch(geeros_inductance_rhs, 10, N, nsteps, h, x, u, su, w, sw, p, sp);
+}
+
+/* What a control tick needs of N robots in one call: the state derivative dx (N, nx) and
+   the IMU outputs imu (N, 5) at height h (N,). Inputs are per robot (no broadcasting). */
+static void tick_batch(rhs_fn f, int nx, long N, const double *x, const double *u,
+                       const double *w, const double *p, const double *h, double *dx,
+                       double *imu) {
+    for (long r = 0; r < N; ++r) {
+        f(x + r * nx, u + r * 2, w + r * 3, p + r * NP, dx + r * nx);
+        geeros_imu(x + r * nx, dx + r * nx, p + r * NP, h + r, imu + r * 5);
+    }
+}
+
+void geeros_rigid_tick(long N, const double *x, const double *u, const double *w,
+                       const double *p, const double *h, double *dx, double *imu) {
+    tick_batch(geeros_rigid_rhs, 8, N, x, u, w, p, h, dx, imu);
+}
+
+void geeros_inductance_tick(long N, const double *x, const double *u, const double *w,
+                            const double *p, const double *h, double *dx, double *imu) {
+    tick_batch(geeros_inductance_rhs, 10, N, x, u, w, p, h, dx, imu);
 }
 """
 

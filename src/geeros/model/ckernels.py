@@ -92,6 +92,10 @@ def load() -> ctypes.CDLL | None:
         fn = getattr(lib, name)
         fn.argtypes = [_dptr, _dptr, _dptr, _dptr, _dptr]
         fn.restype = None
+    for name in ("geeros_rigid_tick", "geeros_inductance_tick"):
+        fn = getattr(lib, name)
+        fn.argtypes = [ctypes.c_long, _dptr, _dptr, _dptr, _dptr, _dptr, _dptr, _dptr]
+        fn.restype = None
     return lib
 
 

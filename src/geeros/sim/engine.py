@@ -52,9 +52,6 @@ from geeros.sim.references import CommandTimeout, Profile
 from geeros.sim.result import SIGNAL_UNITS, Event, SimResult
 from geeros.sim.sensors import NoiseSource, SensorConfig, Sensors
 
-#: Above this batch size the tick's derivative and IMU use the NumPy kernels (vectorised)
-#: instead of one C call per robot; the two agree to rounding (``tests/test_kernels.py``).
-C_TICK_MAX_ROBOTS = 32
 _ZERO_W = np.zeros((1, 3))
 
 
@@ -175,21 +172,20 @@ def _address(fn: Any) -> int:
 
 
 class _TickKernels:
-    """Derivative and IMU at the tick: one C call per robot for small batches, else NumPy."""
+    """Derivative and IMU at the tick, and the RK4 between ticks: C kernels for the whole
+    batch in one call each (bit-identical per robot whatever the batch size), else NumPy."""
 
     def __init__(self, model: GeerosModel, n: int) -> None:
         self.model = model
         self.n = n
         self.nx = model.n_x
         lib = ckernels.load() if model.backend == "c" else None
-        self.use_c = lib is not None and n <= C_TICK_MAX_ROBOTS
-        if self.use_c:
-            assert lib is not None
-            vp = ctypes.c_void_p
-            rhs_proto = ctypes.CFUNCTYPE(None, vp, vp, vp, vp, vp)
-            name = "geeros_rigid_rhs" if model.variant == "rigid" else "geeros_inductance_rhs"
-            self._rhs = rhs_proto(_address(getattr(lib, name)))
-            self._imu = rhs_proto(_address(lib.geeros_imu))
+        self.use_c = lib is not None
+        self._rk4: Any = None
+        if lib is not None:
+            vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
+            tick_proto = ctypes.CFUNCTYPE(None, lg, vp, vp, vp, vp, vp, vp, vp)
+            self._tick = tick_proto(_address(getattr(lib, f"geeros_{model.variant}_tick")))
             self.x = np.zeros((n, self.nx))
             self.u = np.zeros((n, 2))
             self.w = np.zeros((n, 3))
@@ -200,12 +196,8 @@ class _TickKernels:
             self._ptr = {
                 k: getattr(self, k).ctypes.data for k in ("x", "u", "w", "p", "h", "dx", "out")
             }
-        self._rk4: Any = None
-        if lib is not None:
-            vp, lg, db = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
             proto = ctypes.CFUNCTYPE(None, lg, lg, db, vp, vp, lg, vp, lg, vp, lg)
-            name = "geeros_rigid_rk4" if model.variant == "rigid" else "geeros_inductance_rk4"
-            self._rk4 = proto(_address(getattr(lib, name)))
+            self._rk4 = proto(_address(getattr(lib, f"geeros_{model.variant}_rk4")))
 
     def rk4(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None, p: np.ndarray, h: float,
             nsteps: int) -> np.ndarray:  # fmt: skip
@@ -236,12 +228,7 @@ class _TickKernels:
         self.p[...] = p
         self.h[...] = h
         P = self._ptr
-        sx, sp, s5 = 8 * self.nx, 8 * len(PARAMETER_NAMES), 8 * 5
-        for i in range(self.n):
-            self._rhs(P["x"] + i * sx, P["u"] + i * 16, P["w"] + i * 24, P["p"] + i * sp,
-                      P["dx"] + i * sx)  # fmt: skip
-            self._imu(P["x"] + i * sx, P["dx"] + i * sx, P["p"] + i * sp, P["h"] + i * 8,
-                      P["out"] + i * s5)  # fmt: skip
+        self._tick(self.n, P["x"], P["u"], P["w"], P["p"], P["h"], P["dx"], P["out"])
         return self.out.copy()
 
 
