@@ -373,6 +373,12 @@ def test_controller_and_preset_switching(tmp_path: Path) -> None:
             assert c.last["controller"] == "lqr" and c.last["gains"]["Kp2"] == 0.8
             reply = await c.send({"type": "preset", "name": "unknown"})
             assert reply["type"] == "error" and "preset" in reply["message"]
+            # A shipped scenario brings its own controller and start: push.toml balances
+            # from t = 0 with the stock law (its push comes at t = 3 s).
+            reply = await c.ok({"type": "scenario", "name": "push"})
+            assert reply["detail"]["controller"] == "stock"
+            assert reply["detail"]["scenario"].endswith("push.toml")
+            assert await c.wait_for(lambda s: s["running"] and s["controller"] == "stock", 2.0)
 
     run(scenario())
 

@@ -97,12 +97,12 @@ def run(args: argparse.Namespace) -> int:
         raise GeerosInputError(tr(f"--port {args.port} must be in 0-65535",
                                   f"--port {args.port} doit être entre 0 et 65535"))  # fmt: skip
     cat = catalogue()
-    if args.controller not in cat.controllers:
+    if args.controller is not None and args.controller not in cat.controllers:
         raise GeerosInputError(tr(
             f"unknown controller {args.controller!r}; controllers: {', '.join(cat.controllers)}",
             f"contrôleur inconnu {args.controller!r} ; contrôleurs : {', '.join(cat.controllers)}",
         ))  # fmt: skip
-    if args.preset not in cat.presets:
+    if args.preset is not None and args.preset not in cat.presets:
         raise GeerosInputError(tr(
             f"unknown preset {args.preset!r}; presets: {', '.join(cat.presets)}",
             f"jeu de paramètres inconnu {args.preset!r} ; jeux : {', '.join(cat.presets)}",

@@ -147,9 +147,9 @@ class Hub:
                 client.offer(text)
 
     def hello(self) -> dict[str, Any]:
-        s = self.twin.settings
+        f = self.twin.frame
         return schema.hello(__version__, self.controllers, self.presets, sorted(self.scenarios),
-                            s.controller, s.preset)  # fmt: skip
+                            f.controller, f.preset)  # fmt: skip
 
 
 def _num(tick: Mapping[str, Any], name: str) -> float:
@@ -301,7 +301,9 @@ async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
             raise TwinError(
                 f"unknown scenario {name!r}; scenarios: {', '.join(sorted(hub.scenarios))}"
             )
-        settings = twin.with_settings(scenario=str(hub.scenarios[name]))
+        # The scenario's own controller and parameters.
+        settings = twin.with_settings(scenario=str(hub.scenarios[name]), controller=None,
+                                      preset=None)  # fmt: skip
     async with hub.swap_lock:
         # Building a simulation takes milliseconds to seconds: never in the loop's thread.
         core = await asyncio.get_running_loop().run_in_executor(None, twin.factory, settings)

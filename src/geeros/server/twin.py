@@ -113,10 +113,14 @@ class TwinCore(Protocol):
 
 @dataclass(frozen=True)
 class TwinSettings:
-    """What a core is built from: controller, parameter preset and scenario."""
+    """What a core is built from: controller, parameter preset and scenario file.
 
-    controller: str = "stock"
-    preset: str = "document"
+    ``None`` for the controller or the preset means the scenario's (else ``stock``,
+    ``document``). A core may expose the resolved names as its own ``settings``.
+    """
+
+    controller: str | None = "stock"
+    preset: str | None = "document"
     scenario: str | None = None
 
 
@@ -145,6 +149,16 @@ class TwinStats:
     max_late_s: float = 0.0
     step_time_sum_s: float = 0.0
     step_time_max_s: float = 0.0
+    #: Ticks by lateness of their start: < 1, 1-2, 2-5, 5-10, >= 10 ms.
+    late_histogram: list[int] = field(default_factory=lambda: [0] * 5)
+
+    def summary(self) -> str:
+        """One line for the log."""
+        mean = self.step_time_sum_s / self.ticks if self.ticks else 0.0
+        return (f"{self.ticks} ticks, {self.missed} missed ({100 * self.missed_fraction:.2f} %), "
+                f"max lateness {1e3 * self.max_late_s:.1f} ms, lateness histogram "
+                f"<1/1-2/2-5/5-10/>10 ms {self.late_histogram}, tick work mean "
+                f"{1e3 * mean:.2f} ms, max {1e3 * self.step_time_max_s:.1f} ms")  # fmt: skip
 
     @property
     def missed_fraction(self) -> float:
@@ -262,6 +276,13 @@ class _Recorder:
         return self.path
 
 
+def _late_bin(late_s: float) -> int:
+    for k, edge in enumerate((0.001, 0.002, 0.005, 0.010)):
+        if late_s < edge:
+            return k
+    return 4
+
+
 def _is_number(value: object) -> bool:
     return isinstance(value, int | float | np.number | bool | np.bool_)
 
@@ -313,6 +334,7 @@ class Twin:
         self.late_threshold_s = late_threshold_s
         self.stats = TwinStats()
         self._core = factory(self.settings)
+        self.settings = getattr(self._core, "settings", self.settings)
         self._commands: queue.SimpleQueue[_Command] = queue.SimpleQueue()
         self._listeners: list[TwinListener] = []
         self._thread: threading.Thread | None = None
@@ -378,6 +400,7 @@ class Twin:
             self._stop.set()
             thread.join(timeout)
             self._thread = None
+            log.info("twin loop stopped: %s", self.stats.summary())
         if self._old_switch_interval is not None:
             sys.setswitchinterval(self._old_switch_interval)
             self._old_switch_interval = None
@@ -420,6 +443,7 @@ class Twin:
             elif late > self.late_threshold_s:
                 stats.missed += 1
             stats.max_late_s = max(stats.max_late_s, late)
+            stats.late_histogram[_late_bin(late)] += 1
             try:
                 self._tick_once(stats.ticks)
             except Exception:
@@ -520,9 +544,10 @@ class Twin:
             self._applied_refs = refs
 
     def _clear_references(self) -> None:
+        # The core's reset has cleared its set-points (a scenario's profile applies again
+        # until the next command).
         self._timeout = CommandTimeout(COMMAND_TIMEOUT_S)
         self._applied_refs = (0.0, 0.0)
-        self._core.set_references(0.0, 0.0)
 
     def _do_push(
         self, force: float, duration: float, direction: str, height: float | None = None
@@ -544,13 +569,13 @@ class Twin:
         self._leave_replay()
         self._finish_recording()
         self._core = core
-        self.settings = settings
+        self.settings = getattr(core, "settings", settings)
         self._clear_references()
         core.set_gain_multipliers(**self._gains)
         self._tick = self._initial_tick()
         self._emit("reset", self._tick)
-        return {"controller": settings.controller, "preset": settings.preset,
-                "scenario": settings.scenario}  # fmt: skip
+        s = self.settings
+        return {"controller": s.controller, "preset": s.preset, "scenario": s.scenario}
 
     def _do_record(self, action: str) -> dict[str, Any]:
         if action == "start":
@@ -624,8 +649,8 @@ class Twin:
             missed=self.stats.missed,
             ticks=self.stats.ticks,
             gains=dict(self._gains),
-            controller=self.settings.controller,
-            preset=self.settings.preset,
+            controller=self.settings.controller or "stock",
+            preset=self.settings.preset or "document",
         )
 
     def with_settings(self, **changes: Any) -> TwinSettings:
@@ -648,10 +673,12 @@ class SimulationCore:
     """The engine's :class:`~geeros.sim.engine.Simulation` (one robot) as a :class:`TwinCore`.
 
     The configuration is the scenario's (or the engine's default), with the controller
-    and parameter preset of ``settings``, the explicit start (control waits for the
-    twin's ``start``, the emulated lift), no end time, and the engine's own command
-    timeout off: the twin applies the program's 2 s timeout itself, counting from each
-    received command (the engine would count from each change of set-point).
+    and parameter preset of ``settings`` when given, no end time, and the engine's own
+    command timeout off: the twin applies the program's 2 s timeout itself, counting from
+    each received command (the engine would count from each change of set-point).
+    Without a scenario, control waits for the twin's ``start`` (the emulated lift); a
+    scenario keeps its own start mode, set-point profiles and disturbances (its timeline
+    runs in simulated time), until a command overrides its set-points.
 
     Raises
     ------
@@ -663,19 +690,22 @@ class SimulationCore:
         from geeros.params import preset
         from geeros.sim.engine import SimConfig, Simulation
 
+        changes: dict[str, Any] = {"n": 1, "command_timeout": None, "duration": 1e9}
         if settings.scenario is not None:
-            try:
-                from geeros.sim.scenario import load_scenario
-            except ImportError:
-                raise TwinError("scenario files are not supported by this build") from None
-            config = load_scenario(settings.scenario).to_config()
+            from geeros.sim.scenario import load_scenario
+
+            config = load_scenario(settings.scenario).to_config(controller=settings.controller)
         else:
             config = SimConfig()
-        config = config.with_overrides(
-            n=1, params=preset(settings.preset), controller=settings.controller,
-            start="command", command_timeout=None, duration=1e9,
-        )  # fmt: skip
+            changes["start"] = "command"
+            changes["controller"] = settings.controller or "stock"
+        if settings.preset is not None or settings.scenario is None:
+            changes["params"] = preset(settings.preset or "document")
+        config = config.with_overrides(**changes)
         self.sim = Simulation(config)
+        controller = config.controller if isinstance(config.controller, str) else "custom"
+        self.settings = TwinSettings(controller, getattr(config.params, "name", "custom"),
+                                     settings.scenario)  # fmt: skip
         self._x0 = self.sim.x0[0].copy()
 
     def initial_tick(self) -> dict[str, Any]:
@@ -715,14 +745,11 @@ class Catalogue:
     scenarios: dict[str, Path]
 
 
-#: Scenarios shipped with the package.
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
-
-
 def catalogue() -> Catalogue:
     """The engine's controllers, the parameter presets and the shipped scenarios."""
     from geeros.control.controllers import CONTROLLERS
     from geeros.params import PRESETS
+    from geeros.sim.scenario import SCENARIO_DIR
 
     scenarios = {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
     return Catalogue(SimulationCore, list(CONTROLLERS), list(PRESETS), scenarios)
