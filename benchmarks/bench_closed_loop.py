@@ -157,6 +157,8 @@ class BenchResult:
     t_python_control: float
     diff_quantised: np.ndarray
     diff_smooth: np.ndarray
+    batch: int = 0
+    t_batch: float = math.nan
 
     @property
     def ratio(self) -> float:
@@ -172,8 +174,12 @@ class BenchResult:
         )
 
 
-def run(duration: float = 10.0, repeat: int = 3) -> BenchResult:
-    """Time both runs (sensors on) and check their agreement, quantised and smooth."""
+def run(duration: float = 10.0, repeat: int = 3, batch: int = 0) -> BenchResult:
+    """Time both runs (sensors on) and check their agreement, quantised and smooth.
+
+    ``batch > 0`` also times ``simulate`` of that many robots at once (per-robot noise
+    streams), for the per-robot cost of a batch; it is not part of the goal's ratio.
+    """
     config = scenario(duration)
     simulate(config.with_overrides(duration=0.1))  # warm-up: C kernels compiled and loaded
     t_geeros = math.inf
@@ -187,7 +193,12 @@ def run(duration: float = 10.0, repeat: int = 3) -> BenchResult:
     ours = states_of_result(res)
     diff_q = np.max(np.abs(ours - base[: len(ours)]), axis=0)
     diff_s = max_difference(scenario(duration, quantisers=False))
-    return BenchResult(duration, t_geeros, t_base, diff_q, diff_s)
+    t_batch = math.nan
+    if batch > 0:
+        t0 = time.perf_counter()
+        simulate(config, n=batch)
+        t_batch = time.perf_counter() - t0
+    return BenchResult(duration, t_geeros, t_base, diff_q, diff_s, batch, t_batch)
 
 
 def profile_simulate(duration: float = 10.0, top: int = 12) -> str:
@@ -209,13 +220,23 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time (s)")
     parser.add_argument("--repeat", type=int, default=3, help="timed repeats of simulate (best)")
+    parser.add_argument(
+        "--batch", type=int, default=100, help="also time a batch of this many robots (0: skip)"
+    )
     parser.add_argument("--profile", action="store_true", help="also profile simulate")
     args = parser.parse_args(argv)
-    r = run(args.duration, args.repeat)
+    r = run(args.duration, args.repeat, args.batch)
     print(f"closed loop, {r.duration:g} s simulated, stock controller, sensors on")
     print(f"  geeros.sim.simulate (C RK4, 1 ms)          : {r.t_geeros * 1e3:9.1f} ms")
     print(f"  python-control input_output_response (RK45): {r.t_python_control * 1e3:9.1f} ms")
     print(f"  ratio: {r.ratio:.1f}x (goal: >= 100x)")
+    if r.batch:
+        per_robot = r.t_batch / r.batch
+        print(
+            f"  batch of {r.batch} robots in one simulate: {r.t_batch * 1e3:.1f} ms, "
+            f"{per_robot * 1e3:.2f} ms per robot, {r.t_python_control / per_robot:.0f}x "
+            "a python-control run per robot"
+        )
     for label, diff in (("quantisers on ", r.diff_quantised), ("quantisers off", r.diff_smooth)):
         print(
             f"  largest difference, {label}: "

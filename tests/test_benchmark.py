@@ -50,6 +50,7 @@ def test_baseline_follows_the_robot(bench):
 
 
 def test_main_prints_ratio(bench, capsys):
-    assert bench.main(["--duration", "0.5", "--repeat", "1"]) == 0
+    assert bench.main(["--duration", "0.5", "--repeat", "1", "--batch", "3"]) == 0
     out = capsys.readouterr().out
     assert "ratio:" in out and "agree within tolerance: yes" in out
+    assert "batch of 3 robots" in out

@@ -145,10 +145,13 @@ def summary_dict(result: Any, scenario: Any = None) -> dict[str, Any]:
 
 
 def _scenario_name(result: Any, scenario: Any) -> str:
-    for obj in (scenario, result.meta):
-        if obj is None:
-            continue
-        name = obj.get("scenario") if isinstance(obj, dict) else getattr(obj, "name", None)
+    # The scenario object, else the engine's meta ("name"; "scenario" in hand-built results).
+    candidates = [
+        getattr(scenario, "name", None),
+        result.meta.get("scenario"),
+        result.meta.get("name"),
+    ]
+    for name in candidates:
         if name:
             return str(name)
     return "simulation"
