@@ -306,9 +306,10 @@ def test_cli_place_text_and_french(capsys):
     text = capsys.readouterr().out
     for word in ("K_b", "Kpvx", "Kixi", "margin", "-10"):
         assert word in text
-    assert main(["--lang", "fr", *args]) == 0
-    text_fr = capsys.readouterr().out
-    assert "Pôles" in text_fr and "marge" in text_fr.lower()
+    for french in (["--lang", "fr", *args], [*args, "--lang", "fr"]):
+        assert main(french) == 0
+        text_fr = capsys.readouterr().out
+        assert "Pôles" in text_fr and "marge" in text_fr.lower()
 
 
 def test_cli_stock_and_overrides(capsys):

@@ -143,6 +143,13 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--dt", type=float, default=0.01, help=tr("control period (s)", "période de commande (s)")
     )
+    # Also accepted after the command; SUPPRESS keeps a `geeros --lang fr design` intact.
+    p.add_argument(
+        "--lang",
+        choices=("en", "fr"),
+        default=argparse.SUPPRESS,
+        help=tr("language of the output", "langue de la sortie"),
+    )
     p.add_argument(
         "--format",
         choices=("text", "json"),
@@ -250,6 +257,10 @@ def _num(x: float, fmt: str = ".3g") -> str:
     return format(x, fmt) if math.isfinite(x) else tr("none", "aucune")
 
 
+def _method(method: str) -> str:
+    return tr("continuous", "continu") if method == "continuous" else tr("discrete", "discret")
+
+
 def format_design(d: design.Design) -> str:
     """The design as text in the current language: gains, poles, margins, PI form, snippet."""
     title = {
@@ -258,7 +269,7 @@ def format_design(d: design.Design) -> str:
         "stock": tr("Stock controller (Geeros.py)", "Correcteur d'origine (Geeros.py)"),
     }[d.kind]
     lines = [
-        f"{title} ({d.method}, dt = {d.dt:g} s, {tr('parameters', 'paramètres')}: {d.params.name})",
+        f"{title} ({_method(d.method)}, dt = {d.dt:g} s, {tr('parameters:', 'paramètres :')} {d.params.name})",
         "",
     ]
     if d.weights is not None:
