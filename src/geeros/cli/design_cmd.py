@@ -269,7 +269,8 @@ def format_design(d: design.Design) -> str:
         "stock": tr("Stock controller (Geeros.py)", "Correcteur d'origine (Geeros.py)"),
     }[d.kind]
     lines = [
-        f"{title} ({_method(d.method)}, dt = {d.dt:g} s, {tr('parameters:', 'paramètres :')} {d.params.name})",
+        f"{title} ({_method(d.method)}, dt = {d.dt:g} s, "
+        f"{tr('parameters:', 'paramètres :')} {d.params.name})",
         "",
     ]
     if d.weights is not None:
