@@ -39,7 +39,9 @@ import { RobotScene } from './scene';
 import { CockpitStore, mpsToCmps, radToDeg, type CockpitSnapshot } from './state';
 
 /** The push buttons' disturbance: 3 N for 0.1 s at the body top (the server's default height). */
-const PUSH_FORCE_N = 3;
+// 1.5 N for 0.1 s at the body top: a firm finger push the stock controller recovers from
+// (peak tilt about 0.25 rad in the twin); 3 N topples it.
+const PUSH_FORCE_N = 1.5;
 const PUSH_DURATION_S = 0.1;
 /** Gain slider range (the protocol accepts 0..5). */
 const GAIN_SLIDER_MAX = 3;
