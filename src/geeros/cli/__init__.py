@@ -64,7 +64,23 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # command not built yet
             raise
         module.register(sub)
+    _add_lang_everywhere(parser)
     return parser
+
+
+def _add_lang_everywhere(parser: argparse.ArgumentParser) -> None:
+    """Accept ``--lang`` after any (sub)command too, e.g. ``geeros model errata --lang fr``."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                if "--lang" not in child._option_string_actions:
+                    child.add_argument(
+                        "--lang",
+                        choices=("en", "fr"),
+                        default=argparse.SUPPRESS,
+                        help=tr("language of messages", "langue des messages"),
+                    )
+                _add_lang_everywhere(child)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
