@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
 
@@ -36,7 +37,7 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "geeros"
 
 
-def _build(source: Path, target: Path) -> None:
+def _build(sources: Sequence[Path], target: Path) -> None:
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         raise OSError("no C compiler found (set $CC)")
@@ -45,7 +46,10 @@ def _build(source: Path, target: Path) -> None:
     os.close(fd)
     try:
         subprocess.run(
-            [cc, *CFLAGS, "-o", tmp, str(source), "-lm"], check=True, capture_output=True, text=True
+            [cc, *CFLAGS, "-o", tmp, *map(str, sources), "-lm"],
+            check=True,
+            capture_output=True,
+            text=True,
         )
         os.replace(tmp, target)  # atomic: concurrent builders never see a partial file
     except subprocess.CalledProcessError as exc:
@@ -71,16 +75,30 @@ _RK4_ARGTYPES = [
 ]
 
 
+def build(sources: Sequence[Path], stem: str) -> ctypes.CDLL:
+    """Compile C ``sources`` into one shared library (cached by their hash) and load it.
+
+    Used for the kernels alone and, by :mod:`geeros.sim.fast`, for the kernels linked with
+    the closed-loop port ``sim/_fastloop.c``.
+
+    Raises
+    ------
+    OSError
+        No compiler, a compiler error, or a library that cannot be loaded.
+    """
+    text = b"".join(Path(s).read_bytes() for s in sources)
+    digest = hashlib.sha256(text + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    target = cache_dir() / f"{stem}-{digest}.so"
+    if not target.exists():
+        _build(sources, target)
+    return ctypes.CDLL(str(target))
+
+
 @cache
 def load() -> ctypes.CDLL | None:
     """The compiled kernel library, or ``None`` (with a warning) if it cannot be built."""
-    text = SOURCE.read_bytes()
-    digest = hashlib.sha256(text + " ".join(CFLAGS).encode()).hexdigest()[:16]
-    target = cache_dir() / f"geeros-kernels-{digest}.so"
     try:
-        if not target.exists():
-            _build(SOURCE, target)
-        lib = ctypes.CDLL(str(target))
+        lib = build((SOURCE,), "geeros-kernels")
     except OSError as exc:
         warnings.warn(f"C kernels unavailable, using NumPy (slower): {exc}", stacklevel=2)
         return None

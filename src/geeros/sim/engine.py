@@ -106,6 +106,10 @@ class SimConfig:
         Plant integrator backend.
     name : str
         Scenario name (recorded in the result's meta).
+    fast : {"auto", True, False}
+        :func:`simulate` through the compiled loop :mod:`geeros.sim.fast` (``True``: or
+        fail), the Python step code (``False``), or the former when it supports the
+        configuration (``"auto"``). The results are the same.
     """
 
     params: ParameterSet | Sequence[ParameterSet] = field(default_factory=preset)
@@ -139,6 +143,7 @@ class SimConfig:
     fall_angle: float = math.pi / 2
     backend: str = "auto"
     name: str = "custom"
+    fast: bool | str = "auto"
 
     def with_overrides(self, **changes: Any) -> SimConfig:
         """A copy with some fields changed (unknown names raise ``TypeError``)."""
@@ -559,8 +564,22 @@ class Simulation:
         self.x = x
 
 
+def result_meta(c: SimConfig) -> dict[str, Any]:
+    """What a :class:`SimResult` records of its configuration."""
+    ctrl = (
+        c.controller if isinstance(c.controller, str) else getattr(c.controller, "name", "custom")
+    )
+    return {
+        "name": c.name, "seed": c.seed, "controller": ctrl, "estimator": c.estimator,
+        "variant": c.variant, "control_dt": c.control_dt, "physics_dt": c.physics_dt,
+        "solver": c.solver, "duration": c.duration, "v_limit": c.actuators.v_limit,
+        "ideal_sensors": c.sensors.ideal, "start": c.start,
+    }  # fmt: skip
+
+
 def simulate(config: SimConfig | Any, n: int | None = None,
-             progress: Callable[[float], None] | None = None) -> SimResult:  # fmt: skip
+             progress: Callable[[float], None] | None = None,
+             fast: bool | str | None = None) -> SimResult:  # fmt: skip
     """Run a whole closed-loop simulation.
 
     Parameters
@@ -570,12 +589,21 @@ def simulate(config: SimConfig | Any, n: int | None = None,
     n : int, optional
         Batch size override (shared parameters and initial state).
     progress : callable, optional
-        Called with the fraction done (0..1) about every 1 % of the run.
+        Called with the fraction done (0..1) about every 1 % of the run (the compiled
+        path calls it once, at the end).
+    fast : {"auto", True, False}, optional
+        Overrides ``config.fast``: the compiled loop (:mod:`geeros.sim.fast`, the same
+        results) or the Python step code.
 
     Returns
     -------
     SimResult
         Signals at the control rate, ``duration / control_dt + 1`` samples.
+
+    Raises
+    ------
+    GeerosInputError
+        Invalid configuration, or ``fast=True`` for one the compiled loop does not support.
     """
     if not isinstance(config, SimConfig):
         to_config = getattr(config, "to_config", None)
@@ -586,6 +614,20 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         config = to_config()
     if n is not None:
         config = config.with_overrides(n=n)
+    mode = config.fast if fast is None else fast
+    if mode not in ("auto", True, False):
+        raise GeerosInputError(f"fast = {mode!r}: use 'auto', True or False")
+    if mode is not False:
+        from geeros.sim import fast as fastloop
+
+        why = fastloop.supports(config)
+        if why:
+            result = fastloop.run(config)
+            if progress is not None:
+                progress(1.0)
+            return result
+        if mode is True:
+            raise GeerosInputError(f"fast=True: {why.reason}")
     sim = Simulation(config)
     K = sim.n_ticks + 1
     first = sim.step()
@@ -603,15 +645,6 @@ def simulate(config: SimConfig | Any, n: int | None = None,
     if progress is not None:
         progress(1.0)
     c = sim.config
-    ctrl = (
-        c.controller if isinstance(c.controller, str) else getattr(c.controller, "name", "custom")
-    )
-    meta = {
-        "name": c.name, "seed": c.seed, "controller": ctrl, "estimator": c.estimator,
-        "variant": c.variant, "control_dt": c.control_dt, "physics_dt": c.physics_dt,
-        "solver": c.solver, "duration": c.duration, "v_limit": c.actuators.v_limit,
-        "ideal_sensors": c.sensors.ideal, "start": c.start,
-    }  # fmt: skip
     return SimResult(
         t=np.arange(K) * c.control_dt,
         signals=data,
@@ -619,5 +652,5 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         events=sorted(sim.events, key=lambda e: (e.t, e.robot)),
         status=np.array([str(s) for s in sim.status]),
         params=sim.params_list,
-        meta=meta,
+        meta=result_meta(c),
     )

@@ -1,0 +1,374 @@
+/* The whole closed loop of geeros.sim.engine in C: sensors, the robot's program, actuators,
+   disturbances and the plant, for every tick and every robot of a batch in one call.
+
+   Why: the Python engine spends about 120 us of interpreter and NumPy overhead per 10 ms
+   control tick, ten times the plant's RK4; this loop removes it (see geeros.sim.fast for
+   the figures). It is a port of the Python engine, which stays the reference:
+   tests/test_sim_fast.py checks that both give the same signals, events and status.
+
+   Rules that make it bit-identical to the NumPy code (compiled with -ffp-contract=off):
+   every expression is written in the same order of operations as its NumPy original
+   (quoted next to it); quantisers use the same semantics: np.floor -> floor, np.round
+   (half to even) -> nearbyint in the default rounding mode, np.trunc -> trunc, np.rint ->
+   nearbyint, np.minimum/np.maximum -> comparisons that propagate NaN like NumPy's.
+   The physics is not re-typed: the plant derivative, the IMU kinematics and RK4 are the
+   generated functions of model/_kernels.c, linked into the same library.
+   All randomness comes from Python (the noise streams are arrays drawn beforehand). */
+
+#include <math.h>
+#include <string.h>
+
+/* Generated kernels (model/_kernels.c). */
+void geeros_rigid_rhs(const double *x, const double *u, const double *w, const double *p,
+                      double *out);
+void geeros_inductance_rhs(const double *x, const double *u, const double *w,
+                           const double *p, double *out);
+void geeros_imu(const double *x, const double *dx, const double *p, const double *height,
+                double *out);
+void geeros_rigid_rk4(long N, long nsteps, double h, double *x, const double *u, long su,
+                      const double *w, long sw, const double *p, long sp);
+void geeros_inductance_rk4(long N, long nsteps, double h, double *x, const double *u,
+                           long su, const double *w, long sw, const double *p, long sp);
+
+/* Parameter indices (geeros.params.PARAMETER_NAMES), passed in by Python. */
+typedef struct {
+    long n, nx, ticks, nsub, variant; /* variant: 0 rigid, 1 inductance */
+    long i_R, i_W, i_a, i_g, n_p;
+    double T, h, delay;
+    long jitter; /* 1: per-tick lateness e (K, n) given */
+    /* sensors */
+    long ideal, enc_quant, speed_window, window, enc_rel, accel_contam, lowpass, quant;
+    long fixed_h_imu;
+    double h_imu, cpr, spd_factor, sd_acc, sd_gyro, alpha, lsb_acc, lsb_gyro;
+    /* program */
+    long start_mode; /* 0 immediate, 1 lift, 2 command */
+    long controller; /* 0 stock, 1 state feedback */
+    double tau, fall_threshold, fall_angle;
+    /* actuators */
+    long limit, pwm;
+    double v_limit, v_batt, v_batt_floor, discharge;
+    /* disturbances */
+    long n_push, n_load;
+} geeros_fast_config;
+
+typedef struct {
+    const double *x0;           /* (n, nx) initial states */
+    const double *p_stage;      /* (n_load + 1, n, n_p): parameters after j payloads */
+    const long *load_k_on;      /* (n_load,) first tick at which payload j is on */
+    const long *load_k_torque;  /* (n_load,) first tick at which its torque counts */
+    const double *load_mass;    /* (n_load, n) kg */
+    const double *load_offset;  /* (n_load,) m */
+    const double *push_frac;    /* (n_push, ticks) fraction of each period pushed */
+    const double *push_sign;    /* (n_push,) +1 forward, -1 back */
+    const double *push_force;   /* (n_push, n) N */
+    const double *push_height;  /* (n_push,) m, NaN: the body height a */
+    const double *push_lateral; /* (n_push,) m */
+    const double *z;            /* (ticks, n, 3) standard normals */
+    const double *e;            /* (ticks, n) lateness, s (jitter only) */
+    const double *bias;         /* (n,) gyro bias, rad/s */
+    const double *vxref;        /* (ticks,) m/s */
+    const double *xiref;        /* (ticks,) rad/s */
+    const double *gains;        /* (n, 6) stock: Kpvx Kivx Kpomega Kiomega Kpxi Kixi;
+                                   state feedback: K_b[0..3] K_y[0..1] */
+    const double *mult;         /* (n, 4) Kp2 Ki2 Kpxi2 Kixi2 */
+    double *hist;               /* (n, window + 1, 2) scratch: encoder history */
+    double *signals;            /* (n_signals, ticks, n) output */
+    long *events;               /* (capacity, 3) output: tick, robot, code */
+    long capacity;
+    long *status;               /* (n,) output: 0 ok, 1 fell, 2 diverged */
+} geeros_fast_arrays;
+
+enum { EV_START = 1, EV_FALL = 2, EV_DIVERGED = 3, EV_GROUND = 4 };
+enum { ST_OK = 0, ST_FELL = 1, ST_DIVERGED = 2 };
+
+/* np.minimum(np.maximum(v, lo), hi) with NumPy's NaN propagation. */
+static double clip(double v, double lo, double hi) {
+    double a = (v < lo) ? lo : v;
+    return (a > hi) ? hi : a;
+}
+
+/* Python's max(a, b) of floats: the first unless the second is larger. */
+static double pymax(double a, double b) { return (b > a) ? b : a; }
+
+long geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
+    const long n = c->n, nx = c->nx, K = c->ticks, W1 = c->window + 1;
+    const long n_sig = nx + 18;
+    long n_events = 0;
+    for (long r = 0; r < n; ++r) {
+        double x[16], xn[16], dx[16], u[2] = {0.0, 0.0}, imu[5];
+        memcpy(x, A->x0 + r * nx, (size_t)nx * sizeof(double));
+        double *hist = A->hist + r * W1 * 2;
+        long k_hist = 0, have_hist = 0, have_filt = 0;
+        double fa = 0.0, fg = 0.0, e_prev = 0.0, theta_est = 0.0;
+        double I1 = 0.0, I2 = 0.0; /* I_v, I_xi (stock) or eta_v, eta_xi */
+        long running = 0, pending = (c->start_mode == 0), prev_sign = 0;
+        long frozen = 0, status = ST_OK, stage = 0;
+        const double *g = A->gains + r * 6, *m = A->mult + r * 4;
+        for (long k = 0; k < K; ++k) {
+            const double t = (double)k * c->T;
+            while (stage < c->n_load && A->load_k_on[stage] <= k) ++stage;
+            const double *p = A->p_stage + (stage * n + r) * c->n_p;
+            const double R = p[c->i_R], Wd = p[c->i_W], grav = p[c->i_g];
+            double h_imu = c->fixed_h_imu ? c->h_imu : p[c->i_a];
+            /* Disturbances (disturbance_forces): pushes, then payload torques. */
+            double w[3] = {0.0, 0.0, 0.0};
+            long have_w = 0;
+            for (long j = 0; j < c->n_push; ++j) {
+                const double frac = A->push_frac[j * K + k];
+                if (!(frac > 0.0)) continue;
+                /* F = sign * fraction * force; [F R, F h cos(theta), -F y_p] */
+                const double F = A->push_sign[j] * frac * A->push_force[j * n + r];
+                const double hp = isnan(A->push_height[j]) ? p[c->i_a] : A->push_height[j];
+                const double q[3] = {F * R, F * hp * cos(x[4]), -F * A->push_lateral[j]};
+                for (int i = 0; i < 3; ++i) w[i] = have_w ? w[i] + q[i] : q[i];
+                have_w = 1;
+            }
+            for (long j = 0; j < stage; ++j) {
+                if (!(A->load_k_torque[j] <= k && A->load_offset[j] != 0.0)) continue;
+                /* mass * g * offset * cos(theta) in Q_theta */
+                const double q[3] = {
+                    0.0, A->load_mass[j * n + r] * grav * A->load_offset[j] * cos(x[4]), 0.0};
+                for (int i = 0; i < 3; ++i) w[i] = have_w ? w[i] + q[i] : q[i];
+                have_w = 1;
+            }
+            /* Sensors.measure */
+            const double *z = A->z + (k * n + r) * 3;
+            double ang_D, ang_G, spd_D, spd_G, acc, gyro;
+            if (c->ideal) {
+                const double half = Wd / (2.0 * R) * x[2];
+                ang_D = x[3] + half;
+                ang_G = x[3] - half;
+                spd_D = (x[5] + Wd / 2 * x[7]) / R;
+                spd_G = (x[5] - Wd / 2 * x[7]) / R;
+            } else {
+                const double half = Wd / (2.0 * R) * x[2];
+                const double rel = c->enc_rel ? x[4] : 0.0;
+                double cD = (x[3] + half - rel) * c->cpr, cG = (x[3] - half - rel) * c->cpr;
+                if (c->enc_quant) {
+                    cD = floor(cD);
+                    cG = floor(cG);
+                }
+                ang_D = cD / c->cpr;
+                ang_G = cG / c->cpr;
+                if (c->speed_window) {
+                    if (!have_hist) {
+                        for (long i = 0; i < W1; ++i) {
+                            hist[2 * i] = cD;
+                            hist[2 * i + 1] = cG;
+                        }
+                        have_hist = 1;
+                        k_hist = 0;
+                    }
+                    const double *old = hist + 2 * ((k_hist + 1) % W1);
+                    spd_D = (cD - old[0]) * c->spd_factor;
+                    spd_G = (cG - old[1]) * c->spd_factor;
+                    hist[2 * (k_hist % W1)] = cD;
+                    hist[2 * (k_hist % W1) + 1] = cG;
+                    ++k_hist;
+                } else {
+                    const double relw = c->enc_rel ? x[6] : 0.0;
+                    spd_D = (x[5] + Wd / 2 * x[7]) / R - relw;
+                    spd_G = (x[5] - Wd / 2 * x[7]) / R - relw;
+                }
+            }
+            const double vx = (spd_D + spd_G) * (R / 2.0);
+            const double xi = (spd_D - spd_G) * (R / Wd);
+            if (c->ideal) {
+                acc = x[4];
+                gyro = x[6];
+            } else {
+                if (c->accel_contam) {
+                    const double *wp = w;
+                    if (c->variant == 0)
+                        geeros_rigid_rhs(x, u, wp, p, dx);
+                    else
+                        geeros_inductance_rhs(x, u, wp, p, dx);
+                    geeros_imu(x, dx, p, &h_imu, imu);
+                    acc = -imu[0] / grav;
+                    gyro = imu[3] + A->bias[r];
+                } else {
+                    acc = sin(x[4]);
+                    gyro = x[6] + A->bias[r];
+                }
+                if (c->sd_acc != 0.0) acc = acc + c->sd_acc * z[0];
+                if (c->sd_gyro != 0.0) gyro = gyro + c->sd_gyro * z[1];
+                if (c->lowpass) {
+                    if (!have_filt) {
+                        fa = acc;
+                        fg = gyro;
+                        have_filt = 1;
+                    } else {
+                        fa = fa + c->alpha * (acc - fa);
+                        fg = fg + c->alpha * (gyro - fg);
+                    }
+                    acc = fa;
+                    gyro = fg;
+                }
+                if (c->quant) {
+                    const double la = c->lsb_acc, lg = c->lsb_gyro;
+                    acc = clip(nearbyint(acc / la), -32768.0, 32767.0) * la;
+                    gyro = clip(nearbyint(gyro / lg), -32768.0, 32767.0) * lg;
+                }
+            }
+            const double thetames = acc;
+            /* Timing: dt2 = T + e - e_prev */
+            double dt2 = c->T, e = 0.0;
+            if (c->jitter) {
+                e = A->e[k * n + r];
+                dt2 = c->T + e - e_prev;
+                e_prev = e;
+            }
+            const double vxref = A->vxref[k], xiref = A->xiref[k];
+            /* ControlProgram.tick: start / fall logic */
+            const long sign = thetames >= 0.0;
+            double theta0 = thetames;
+            if (c->start_mode == 1) {
+                if (k > 0) pending = pending || (sign != prev_sign && !running);
+                theta0 = 0.0;
+            }
+            prev_sign = sign;
+            const long started = pending && !running;
+            if (started) {
+                I1 = 0.0;
+                I2 = 0.0;
+                theta_est = theta0;
+                running = 1;
+            }
+            pending = pending && !started;
+            const long fell = running && fabs(thetames) >= c->fall_threshold;
+            if (fell) running = 0;
+            /* Complementary filter:
+               (tau * dt2 * gyro + dt2 * thetames + tau * thetaest) / (dt2 + tau) */
+            const double tau = c->tau;
+            theta_est = (tau * dt2 * gyro + dt2 * thetames + tau * theta_est) / (dt2 + tau);
+            const double omega_est = gyro;
+            double V0, V1;
+            if (c->controller == 0) {
+                /* StockController.step */
+                const double vx_cmd = g[0] * m[0] * (0.0 * vxref - vx) + I1;
+                const double tilt_cmd = g[2] * (0.0 - omega_est) + g[3] * (0.0 - theta_est);
+                const double e_xi = -xiref - (-xi);
+                const double xi_cmd = g[4] * m[2] * e_xi + I2;
+                I1 = I1 + g[1] * m[1] * dt2 * (vxref - vx);
+                I2 = I2 + g[5] * m[3] * dt2 * e_xi;
+                const double base = vx_cmd + tilt_cmd;
+                V0 = base - xi_cmd;
+                V1 = base + xi_cmd;
+            } else {
+                /* StateFeedbackController.step */
+                const double V_x =
+                    -(g[0] * theta_est + g[1] * m[0] * vx + g[2] * omega_est + g[3] * m[1] * I1);
+                const double V_psi = -(g[4] * m[2] * xi + g[5] * m[3] * I2);
+                I1 = I1 + dt2 * (vx - vxref);
+                I2 = I2 + dt2 * (xi - xiref);
+                V0 = V_x + V_psi;
+                V1 = V_x - V_psi;
+            }
+            const double Vc0 = running ? V0 : 0.0, Vc1 = running ? V1 : 0.0;
+            /* Actuators.apply */
+            double Va0 = Vc0, Va1 = Vc1, pwm0, pwm1, ap0, ap1;
+            if (c->limit) {
+                Va0 = clip(Va0, -c->v_limit, c->v_limit);
+                Va1 = clip(Va1, -c->v_limit, c->v_limit);
+            }
+            const double vb = pymax(c->v_batt - c->discharge * t, 0.0);
+            if (c->pwm) {
+                const double vb_prog = pymax(vb, c->v_batt_floor);
+                pwm0 = clip(trunc(400.0 * Va0 / vb_prog), -400.0, 400.0);
+                pwm1 = clip(trunc(400.0 * Va1 / vb_prog), -400.0, 400.0);
+                ap0 = pwm0 / 400.0 * vb;
+                ap1 = pwm1 / 400.0 * vb;
+            } else {
+                if (vb > 0) {
+                    pwm0 = clip(400.0 * Va0 / vb, -400.0, 400.0);
+                    pwm1 = clip(400.0 * Va1 / vb, -400.0, 400.0);
+                } else {
+                    pwm0 = Va0 * 0;
+                    pwm1 = Va1 * 0;
+                }
+                ap0 = clip(Va0, -vb, vb);
+                ap1 = clip(Va1, -vb, vb);
+            }
+            /* Events of the program */
+            if (started) {
+                if (n_events < A->capacity) {
+                    long *ev = A->events + 3 * n_events;
+                    ev[0] = k, ev[1] = r, ev[2] = EV_START;
+                }
+                ++n_events;
+                if (status == ST_FELL && !frozen) status = ST_OK;
+            }
+            if (fell) {
+                if (n_events < A->capacity) {
+                    long *ev = A->events + 3 * n_events;
+                    ev[0] = k, ev[1] = r, ev[2] = EV_FALL;
+                }
+                ++n_events;
+                status = ST_FELL;
+            }
+            /* Record (signal order of geeros.sim.fast.SIGNALS) */
+            double *out = A->signals + k * n + r;
+            const long stride = K * n;
+            for (long i = 0; i < nx; ++i) out[i * stride] = x[i];
+            const double rec[18] = {thetames, gyro, spd_D, spd_G, vx, xi, theta_est, dt2,
+                                    Vc0, Vc1, ap0, ap1, pwm0, pwm1, vb, vxref, xiref,
+                                    (double)running};
+            for (long i = 0; i < 18; ++i) out[(nx + i) * stride] = rec[i];
+            (void)n_sig;
+            /* Integrate the period (zero-order hold; previous command for the latency) */
+            const double ua[2] = {ap0, ap1};
+            if (!frozen) {
+                memcpy(xn, x, (size_t)nx * sizeof(double));
+                long s = c->nsub;
+                if (c->delay != 0.0 || c->jitter) {
+                    const double lat = c->delay + (c->jitter ? e : 0.0);
+                    long si = (long)nearbyint(lat / c->h);
+                    s = si < 0 ? 0 : (si > c->nsub ? c->nsub : si);
+                    if (s > 0) {
+                        if (c->variant == 0)
+                            geeros_rigid_rk4(1, s, c->h, xn, u, 0, w, 0, p, 0);
+                        else
+                            geeros_inductance_rk4(1, s, c->h, xn, u, 0, w, 0, p, 0);
+                    }
+                    s = c->nsub - s;
+                }
+                if (s > 0) {
+                    if (c->variant == 0)
+                        geeros_rigid_rk4(1, s, c->h, xn, ua, 0, w, 0, p, 0);
+                    else
+                        geeros_inductance_rk4(1, s, c->h, xn, ua, 0, w, 0, p, 0);
+                }
+                /* Simulation._check */
+                long bad = 0;
+                for (long i = 0; i < nx; ++i) bad |= !isfinite(xn[i]);
+                if (bad) {
+                    frozen = 1;
+                    status = ST_DIVERGED;
+                    if (n_events < A->capacity) {
+                        long *ev = A->events + 3 * n_events;
+                        ev[0] = k, ev[1] = r, ev[2] = EV_DIVERGED;
+                    }
+                    ++n_events;
+                } else {
+                    memcpy(x, xn, (size_t)nx * sizeof(double));
+                    if (fabs(x[4]) >= c->fall_angle) {
+                        frozen = 1;
+                        if (status != ST_FELL) {
+                            if (n_events < A->capacity) {
+                                long *ev = A->events + 3 * n_events;
+                                ev[0] = k, ev[1] = r, ev[2] = EV_GROUND;
+                            }
+                            ++n_events;
+                        }
+                        status = ST_FELL;
+                        running = 0;
+                    }
+                }
+            }
+            u[0] = ap0;
+            u[1] = ap1;
+        }
+        A->status[r] = status;
+    }
+    return n_events;
+}
