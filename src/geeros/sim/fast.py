@@ -308,7 +308,7 @@ def run(config: Any, n: int | None = None) -> SimResult:
         for k, v in buffers.items()
     }
     status = np.zeros(N, dtype=np.int64)
-    capacity = 4 * N + 16
+    capacity = _initial_capacity(N)
     fn = _library()
     while True:
         events = np.zeros((capacity, 3), dtype=np.int64)
@@ -332,6 +332,11 @@ def run(config: Any, n: int | None = None) -> SimResult:
         params=sim.params_list,
         meta=result_meta(c),
     )
+
+
+def _initial_capacity(n: int) -> int:
+    """Room for events before the loop must run again (a few per robot is the usual)."""
+    return 4 * n + 16
 
 
 def _first(mask: np.ndarray, default: int) -> int:
