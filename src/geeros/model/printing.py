@@ -274,16 +274,22 @@ def dropped_theta_terms(derivation: s.Derivation | None = None
     names = ("dv_m/dt", "domega/dt", "dxi/dt")
     terms: list[tuple[str, sp.Expr, float]] = []
     rows = [sd.to_seed(dv.rhs(k)) for k in (53, 54, 55)]
+
+    def partial(rhs: sp.Expr, x: sp.Expr) -> sp.Expr:
+        # d rhs/dx at the upright equilibrium; the other variables are set first (cheaper).
+        others = {k: v for k, v in upright.items() if k != x}
+        return sp.diff(rhs.subs(others), x).subs(x, 0)
+
     for name, rhs in zip(names, rows, strict=True):
-        col = sp.factor(sp.diff(rhs, s.theta).subs(upright))
+        col = sp.factor(partial(rhs, s.theta))
         terms.append((f"d({name})/dtheta", col, float(col.subs(num))))
     states = (s.theta, s.v_m, s.omega, s.xi)
-    jac = sp.zeros(4, 4)
-    jac[0, 2] = 1  # d theta/dt = omega (eq. 48)
+    A = np.zeros((4, 4))
+    A[0, 2] = 1.0  # d theta/dt = omega (eq. 48)
     for i, rhs in enumerate(rows, start=1):
+        rhs_num = rhs.subs(num)
         for j, x in enumerate(states):
-            jac[i, j] = sp.diff(rhs, x).subs(upright).subs(num)
-    A = np.array(jac.tolist(), dtype=float)
+            A[i, j] = float(partial(rhs_num, x))
     eig_full = np.linalg.eigvals(A)
     eig_seed = np.linalg.eigvals(A[1:, 1:])
     order = lambda ev: ev[np.lexsort((ev.imag, -ev.real))]  # noqa: E731
@@ -354,10 +360,21 @@ def _md_name(name: str) -> str:
     return rf"\frac{{\partial \dot{{{head}}}{sep}{tail}}}{{\partial \theta}}"
 
 
+#: Generated errata by derivation (the derivation is immutable in practice; the entry
+#: keeps it alive so that its id is not reused).
+_ERRATA: dict[int, tuple[s.Derivation, str]] = {}
+
+
 def errata_markdown(derivation: s.Derivation | None = None) -> str:
     """The text of ``docs/errata.md``, generated from :mod:`~geeros.model.seed` and the
-    derivation."""
+    derivation (computed once per derivation: a few seconds)."""
     dv = derivation if derivation is not None else s.derive()
+    if id(dv) not in _ERRATA:
+        _ERRATA[id(dv)] = (dv, _errata_markdown(dv))
+    return _ERRATA[id(dv)][1]
+
+
+def _errata_markdown(dv: s.Derivation) -> str:
     defects = sd.defects()
     out = [
         '# Errata of "Equations du robot Geeros"',
