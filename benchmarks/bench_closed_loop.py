@@ -6,7 +6,11 @@ noise, bias, low-pass filter, accelerometer contamination), the actuators (PWM, 
 +-6 V limit) and the nonlinear plant ``GeerosModel.f``, from a 5 deg tilt, with a speed
 set-point step at 2 s and a yaw-rate step at 5 s.
 
-* **geeros**: :func:`geeros.sim.simulate` (the plant by fixed-step RK4 in C, 1 ms).
+* **geeros**: :func:`geeros.sim.simulate` as it runs by default: the whole loop compiled
+  (:mod:`geeros.sim.fast`, ``sim/_fastloop.c``, the plant by the generated RK4 in C, 1 ms).
+* **geeros, Python step code**: ``simulate(..., fast=False)``, the reference engine (the
+  same plant RK4 in C, sensors, program and actuators in Python/NumPy); its result is
+  checked equal to the compiled one, bit for bit.
 * **python-control**: the plant as ``control.nlsys(updfcn=lambda t, x, u, params:
   model.f(t, x, u[:2], u[2:]))`` integrated by ``control.input_output_response`` (SciPy's
   ``solve_ivp``, RK45) over each 10 ms control period with the voltages held.
@@ -29,8 +33,9 @@ Agreement, two checks:
   (``TOLERANCE_SMOOTH``): RK4 at 1 ms (local error ~1e-12) against RK45 at ``rtol`` =
   1e-6, ``atol`` = 1e-9.
 
-Run: ``python benchmarks/bench_closed_loop.py [--duration 10] [--repeat 3]``; prints both
-wall-clock times, the ratio and the state difference. The goal is a ratio of at least 100.
+Run: ``python benchmarks/bench_closed_loop.py [--duration 10] [--repeat 3]``; prints the
+three wall-clock times, both ratios to python-control and the state difference. The goal is
+a ratio of at least 100 for the default ``simulate``.
 """
 
 from __future__ import annotations
@@ -159,11 +164,18 @@ class BenchResult:
     diff_smooth: np.ndarray
     batch: int = 0
     t_batch: float = math.nan
+    t_python_step: float = math.nan
+    fast_equals_python: bool = True
 
     @property
     def ratio(self) -> float:
-        """How many times faster ``simulate`` is than the python-control loop."""
+        """How many times faster ``simulate`` (compiled loop) is than the python-control loop."""
         return self.t_python_control / self.t_geeros
+
+    @property
+    def ratio_python_step(self) -> float:
+        """How many times faster the Python step code is than the python-control loop."""
+        return self.t_python_control / self.t_python_step
 
     @property
     def agree(self) -> bool:
@@ -171,11 +183,14 @@ class BenchResult:
         return bool(
             np.all(self.diff_quantised <= TOLERANCE_QUANTISED)
             and np.all(self.diff_smooth <= TOLERANCE_SMOOTH)
+            and self.fast_equals_python
         )
 
 
 def run(duration: float = 10.0, repeat: int = 3, batch: int = 0) -> BenchResult:
-    """Time both runs (sensors on) and check their agreement, quantised and smooth.
+    """Time the three runs (sensors on) and check their agreement, quantised and smooth.
+
+    The compiled and the Python step paths must give the same states bit for bit.
 
     ``batch > 0`` also times ``simulate`` of that many robots at once (per-robot noise
     streams), for the per-robot cost of a batch; it is not part of the goal's ratio.
@@ -187,6 +202,12 @@ def run(duration: float = 10.0, repeat: int = 3, batch: int = 0) -> BenchResult:
         t0 = time.perf_counter()
         res = simulate(config)
         t_geeros = min(t_geeros, time.perf_counter() - t0)
+    t_step = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        res_step = simulate(config, fast=False)
+        t_step = min(t_step, time.perf_counter() - t0)
+    same = bool(np.array_equal(states_of_result(res_step), states_of_result(res)))
     t0 = time.perf_counter()
     base = run_python_control(config)
     t_base = time.perf_counter() - t0  # one run: it is long and varies little
@@ -198,7 +219,7 @@ def run(duration: float = 10.0, repeat: int = 3, batch: int = 0) -> BenchResult:
         t0 = time.perf_counter()
         simulate(config, n=batch)
         t_batch = time.perf_counter() - t0
-    return BenchResult(duration, t_geeros, t_base, diff_q, diff_s, batch, t_batch)
+    return BenchResult(duration, t_geeros, t_base, diff_q, diff_s, batch, t_batch, t_step, same)
 
 
 def profile_simulate(duration: float = 10.0, top: int = 12) -> str:
@@ -227,9 +248,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     r = run(args.duration, args.repeat, args.batch)
     print(f"closed loop, {r.duration:g} s simulated, stock controller, sensors on")
-    print(f"  geeros.sim.simulate (C RK4, 1 ms)          : {r.t_geeros * 1e3:9.1f} ms")
-    print(f"  python-control input_output_response (RK45): {r.t_python_control * 1e3:9.1f} ms")
-    print(f"  ratio: {r.ratio:.1f}x (goal: >= 100x)")
+    print(f"  geeros.sim.simulate, compiled loop (default): {r.t_geeros * 1e3:9.1f} ms")
+    print(f"  geeros.sim.simulate, Python step (fast=False): {r.t_python_step * 1e3:9.1f} ms")
+    print(f"  python-control input_output_response (RK45) : {r.t_python_control * 1e3:9.1f} ms")
+    print(f"  ratio: {r.ratio:.1f}x (goal: >= 100x); Python step path: {r.ratio_python_step:.1f}x")
+    print(
+        f"  compiled loop = Python step code, bit for bit: "
+        f"{'yes' if r.fast_equals_python else 'NO'}"
+    )
     if r.batch:
         per_robot = r.t_batch / r.batch
         print(
