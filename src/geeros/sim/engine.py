@@ -24,6 +24,18 @@ signals as one-by-one runs. A robot whose state becomes non-finite is frozen wit
 ``"diverged"``; one that reaches the ground (``|theta| >= fall_angle``, 90 deg) is frozen
 with status ``"fell"``; the others continue.
 
+Two implementations of :func:`simulate`: this module's Python step code is the reference
+(and :class:`Simulation`, stepped by the real-time twin, is always it); whole runs go by
+default (``fast="auto"``) through :mod:`geeros.sim.fast`, the same loop compiled
+(``sim/_fastloop.c`` linked with the generated ``model/_kernels.c``), whenever it supports
+the configuration (stock or state-feedback controller, complementary filter, fixed-step
+RK4; custom Python controllers, the Kalman filter and the adaptive solver stay here).
+Why C: the Python path spends ~120 us of interpreter and NumPy overhead per 10 ms tick,
+so a 10 s run took ~125 ms, ~10x faster than python-control's ``input_output_response``
+of the same loop (~1.2 s); compiled, it takes ~4 ms, ~320x
+(``python benchmarks/bench_closed_loop.py``). ``tests/test_sim_fast.py`` checks that both
+paths give the same signals bit for bit, and the same events, status and metrics.
+
 >>> from geeros.sim.sensors import SensorConfig
 >>> res = simulate(SimConfig(duration=1.0, x0=[0, 0, 0, 0, 0.05, 0, 0, 0]))
 >>> res.signals["theta"].shape, str(res.status[0])
