@@ -92,7 +92,6 @@ static double pymax(double a, double b) { return (b > a) ? b : a; }
 
 long geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
     const long n = c->n, nx = c->nx, K = c->ticks, W1 = c->window + 1;
-    const long n_sig = nx + 18;
     long n_events = 0;
     for (long r = 0; r < n; ++r) {
         double x[16], xn[16], dx[16], u[2] = {0.0, 0.0}, imu[5];
@@ -133,11 +132,10 @@ long geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
             }
             /* Sensors.measure */
             const double *z = A->z + (k * n + r) * 3;
-            double ang_D, ang_G, spd_D, spd_G, acc, gyro;
+            /* The wheel angles (theta_m, psi measurements) are not needed: no ported law
+               uses them and they are not recorded. */
+            double spd_D, spd_G, acc, gyro;
             if (c->ideal) {
-                const double half = Wd / (2.0 * R) * x[2];
-                ang_D = x[3] + half;
-                ang_G = x[3] - half;
                 spd_D = (x[5] + Wd / 2 * x[7]) / R;
                 spd_G = (x[5] - Wd / 2 * x[7]) / R;
             } else {
@@ -148,8 +146,6 @@ long geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
                     cD = floor(cD);
                     cG = floor(cG);
                 }
-                ang_D = cD / c->cpr;
-                ang_G = cG / c->cpr;
                 if (c->speed_window) {
                     if (!have_hist) {
                         for (long i = 0; i < W1; ++i) {
@@ -314,7 +310,6 @@ long geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
                                     Vc0, Vc1, ap0, ap1, pwm0, pwm1, vb, vxref, xiref,
                                     (double)running};
             for (long i = 0; i < 18; ++i) out[(nx + i) * stride] = rec[i];
-            (void)n_sig;
             /* Integrate the period (zero-order hold; previous command for the latency) */
             const double ua[2] = {ap0, ap1};
             if (!frozen) {
