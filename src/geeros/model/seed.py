@@ -750,8 +750,10 @@ def defects() -> tuple[Defect, ...]:
                r" J_{m} + J_{\theta} \right) \left(\frac{d^{2}}{dt^{2}} \theta(t) \right) +"
                r" 2R_{m} \left(M \cos(\theta(t)) R a \right) + 2R_{m} \left(M \cos(\theta(t))",
                r"The equation as derived, below; the seed's (45) is its form in $V_x$.",
-               "The text stops in the second term (and repeats its start). The legible"
-               " coefficient of the tilt acceleration equals the derivation's."),
+               "The three equations of motion (38)-(40) are printed in one block, which"
+               " stops in the second term of (39), after repeating its start; (38) is"
+               " complete. The legible coefficient of the tilt acceleration equals the"
+               " derivation's."),
         Defect((40,), "cut off", "eq. 40",
                r"(nothing)",
                r"The equation as derived, below; the seed's (46) is its form in $V_\psi$.",
