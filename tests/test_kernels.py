@@ -201,17 +201,20 @@ def test_batch_equals_row_by_row() -> None:
     assert batch.shape == (16, 8)
     for k in range(16):
         row = GeerosModel(params[k], backend="numpy").f(0.0, X[k], U[k], W[k])
-        np.testing.assert_array_equal(batch[k], row)  # elementwise NumPy: identical
+        # The same elementwise operations; only NumPy's SIMD and scalar transcendental
+        # functions may differ, in the last bit: 1e-14 relative is "equal to rounding".
+        np.testing.assert_allclose(batch[k], row, rtol=1e-14, atol=1e-14)
     # Shared parameters broadcast against a batch of states.
     shared = GeerosModel(params[0], backend="numpy").f(0.0, X, U, W)
-    np.testing.assert_array_equal(shared[3], GeerosModel(params[0]).f(0.0, X[3], U[3], W[3]))
+    row3 = GeerosModel(params[0], backend="numpy").f(0.0, X[3], U[3], W[3])
+    np.testing.assert_allclose(shared[3], row3, rtol=1e-14, atol=1e-14)
     # And the C integrator, batched, equals one robot at a time.
     c = GeerosModel(params, backend="auto")
     Xb = c.step(X * [1, 1, 1, 1, 0.3, 1, 1, 1], U, 1e-3, nsteps=20)
     for k in (0, 7, 15):
         single = GeerosModel(params[k], backend="auto").step(
             X[k] * [1, 1, 1, 1, 0.3, 1, 1, 1], U[k], 1e-3, nsteps=20)  # fmt: skip
-        np.testing.assert_array_equal(Xb[k], single)
+        np.testing.assert_array_equal(Xb[k], single)  # one C loop per robot: bit-identical
 
 
 @pytest.mark.parametrize("variant", ["rigid", "inductance"])
