@@ -142,3 +142,12 @@ def test_registry_builds_lqr_and_place_and_refuses_unknown_names():
 
     with pytest.raises(GeerosInputError, match="unknown controller"):
         make_controller("pid", P)
+
+
+def test_stock_gains_may_differ_per_robot():
+    # Per-robot gains (N,) are accepted at construction (its docstring says so) and the
+    # law stays linear in each gain: doubling Kpvx for robot 1 doubles its speed P term.
+    c = StockController(gains={"Kpvx": np.array([-15.3, -30.6])})
+    c.reset(2)
+    V = c.step(_meas(2, vx=[0.1, 0.1]), References(np.zeros(2), np.zeros(2)), 0.01)
+    assert V[0, 0] == pytest.approx(15.3 * 0.1) and V[1, 0] == pytest.approx(30.6 * 0.1)

@@ -104,7 +104,8 @@ class StockController(_Multipliers):
             )
         self.gains_in = {**STOCK_GAINS, **(gains or {})}
         self.n = 0
-        self.reset(1)
+        # Ready for as many robots as the per-robot gains give (1 for scalars) until reset(n).
+        self.reset(max(int(np.size(v)) for v in self.gains_in.values()))
 
     def reset(self, n: int) -> None:
         self.n = n
