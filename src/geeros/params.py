@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from geeros.errors import ParameterError
+from geeros.i18n import tr
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,12 @@ class ParameterSpec:
         """Return ``value`` as a float, or raise :class:`ParameterError` naming the range."""
         if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
             raise ParameterError(
-                f"parameter {self.name} must be a number, got {value!r} ({type(value).__name__})"
+                tr(
+                    f"parameter {self.name} must be a number, got {value!r} "
+                    f"({type(value).__name__})",
+                    f"le paramètre {self.name} doit être un nombre, reçu {value!r} "
+                    f"({type(value).__name__})",
+                )
             )
         v = float(value)
         ok = (
@@ -65,9 +71,12 @@ class ParameterSpec:
         )
         if not ok:
             raise ParameterError(
-                f"parameter {self.name} = {value!r} is outside its allowed range "
-                f"{self.range_text()}"
-                f" ({self.meaning_en}, {self.unit})"
+                tr(
+                    f"parameter {self.name} = {value!r} is outside its allowed range "
+                    f"{self.range_text()} ({self.meaning_en}, {self.unit})",
+                    f"le paramètre {self.name} = {value!r} est hors de son domaine "
+                    f"{self.range_text()} ({self.meaning_fr}, {self.unit})",
+                )
             )
         return v
 
@@ -219,9 +228,14 @@ class ParameterSet:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
         # A wheel's inertia cannot exceed that of a thin ring of the same mass and radius.
         if self.J_W > self.m * self.R**2 * (1 + 1e-9):
+            ring = self.m * self.R**2
             raise ParameterError(
-                f"parameter J_W = {self.J_W!r} exceeds m R^2 = {self.m * self.R**2:.3g} kg m^2, "
-                "the inertia of a thin ring of the wheel's mass and radius: physically impossible"
+                tr(
+                    f"parameter J_W = {self.J_W!r} exceeds m R^2 = {ring:.3g} kg m^2, the inertia "
+                    "of a thin ring of the wheel's mass and radius: physically impossible",
+                    f"le paramètre J_W = {self.J_W!r} dépasse m R^2 = {ring:.3g} kg m^2, "
+                    "l'inertie d'un anneau de la masse et du rayon de la roue : impossible",
+                )
             )
 
     @classmethod
@@ -236,7 +250,9 @@ class ParameterSet:
         flat = _expand_aliases(values)
         missing = [p for p in PARAMETER_NAMES if p not in flat]
         if missing:
-            raise ParameterError(f"missing parameter(s): {', '.join(missing)}")
+            raise ParameterError(
+                tr("missing parameter(s): ", "paramètre(s) manquant(s) : ") + ", ".join(missing)
+            )
         return cls(**flat, name=name)
 
     def with_overrides(self, overrides: Mapping[str, Any], name: str | None = None) -> ParameterSet:
@@ -274,7 +290,12 @@ def _expand_aliases(values: Mapping[str, Any]) -> dict[str, Any]:
             out[key] = value
         else:
             known = ", ".join((*PARAMETER_NAMES, *ALIASES))
-            raise ParameterError(f"unknown parameter {key!r}; known parameters: {known}")
+            raise ParameterError(
+                tr(
+                    f"unknown parameter {key!r}; known parameters: {known}",
+                    f"paramètre inconnu {key!r} ; paramètres connus : {known}",
+                )
+            )
     # An explicit K_t or K_b given together with K wins over the alias.
     for key, value in values.items():
         if key in PARAMETER_SPECS:
@@ -325,7 +346,10 @@ def preset(name: str = DEFAULT_PRESET) -> ParameterSet:
         If the name is not a preset.
     """
     if name not in PRESETS:
-        raise ParameterError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
+        raise ParameterError(
+            tr(f"unknown preset {name!r}; presets: ", f"jeu inconnu {name!r} ; jeux : ")
+            + ", ".join(PRESETS)
+        )
     return ParameterSet.from_mapping(PRESETS[name][0], name=name)
 
 
@@ -340,13 +364,23 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float]:
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise ParameterError(f"--set expects NAME=VALUE, got {item!r}")
+            raise ParameterError(
+                tr(
+                    f"--set expects NAME=VALUE, got {item!r}",
+                    f"--set attend NOM=VALEUR, reçu {item!r}",
+                )
+            )
         if name not in PARAMETER_SPECS and name not in ALIASES:
             _expand_aliases({name: 0.0})  # raises with the list of known names
         try:
             out[name] = float(text)
         except ValueError:
-            raise ParameterError(f"parameter {name}: {text!r} is not a number") from None
+            raise ParameterError(
+                tr(
+                    f"parameter {name}: {text!r} is not a number",
+                    f"paramètre {name} : {text!r} n'est pas un nombre",
+                )
+            ) from None
     return out
 
 

@@ -16,10 +16,38 @@ from collections.abc import Sequence
 
 from geeros import __version__
 from geeros.errors import GeerosInputError
-from geeros.i18n import set_language, tr
+from geeros.i18n import language, set_language, tr
 
 #: Command modules, in the order their commands appear in ``--help``.
 COMMAND_MODULES = ("model_cmd", "linearize_cmd", "design_cmd", "simulate_cmd", "serve_cmd")
+
+
+# argparse's own words, in French (argparse looks them up through gettext at call time).
+_ARGPARSE_FR = {
+    "usage: ": "utilisation : ",
+    "positional arguments": "arguments positionnels",
+    "options": "options",
+    "show this help message and exit": "afficher cette aide et quitter",
+    "show program's version number and exit": "afficher la version et quitter",
+    "invalid choice: %(value)r (choose from %(choices)s)":
+        "choix invalide : %(value)r (valeurs possibles : %(choices)s)",
+    "the following arguments are required: %s": "arguments obligatoires manquants : %s",
+    "unrecognized arguments: %s": "arguments non reconnus : %s",
+    "expected one argument": "une valeur attendue",
+    "expected at least one argument": "au moins une valeur attendue",
+    "argument %(argument_name)s: %(message)s": "argument %(argument_name)s : %(message)s",
+    "invalid %(type)s value: %(value)r": "valeur %(type)s invalide : %(value)r",
+    "ambiguous option: %(option)s could match %(matches)s":
+        "option ambiguë : %(option)s peut désigner %(matches)s",
+    "not allowed with argument %s": "incompatible avec l'argument %s",
+}  # fmt: skip
+
+
+def _argparse_gettext(text: str) -> str:
+    return _ARGPARSE_FR.get(text, text) if language() == "fr" else text
+
+
+argparse._ = _argparse_gettext  # type: ignore[attr-defined]
 
 
 class _Parser(argparse.ArgumentParser):
