@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
+from geeros.cli.common import add_param_options, params_from_args
 from geeros.control import design
 from geeros.errors import GeerosInputError
 from geeros.i18n import tr
-from geeros.params import DEFAULT_PRESET, resolve
 
 # Lets argparse take "-10+10j,-2" as a value rather than an unknown option (its default
 # pattern only knows plain negative numbers). No option of this command starts with "-<digit>".
@@ -117,38 +117,9 @@ def register(subparsers: Any) -> None:
 
 def _common(p: argparse.ArgumentParser) -> None:
     p._negative_number_matcher = _NEGATIVE_VALUE
-    p.add_argument(
-        "--preset",
-        default=DEFAULT_PRESET,
-        help=tr(
-            "parameter preset (document, program, manual)",
-            "jeu de paramètres (document, program, manual)",
-        ),
-    )
-    p.add_argument(
-        "--params",
-        metavar="FILE",
-        help=tr(
-            "parameter TOML file (instead of a preset)",
-            "fichier TOML de paramètres (au lieu d'un jeu prédéfini)",
-        ),
-    )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help=tr("override one parameter (repeatable)", "modifier un paramètre (répétable)"),
-    )
+    add_param_options(p)
     p.add_argument(
         "--dt", type=float, default=0.01, help=tr("control period (s)", "période de commande (s)")
-    )
-    # Also accepted after the command; SUPPRESS keeps a `geeros --lang fr design` intact.
-    p.add_argument(
-        "--lang",
-        choices=("en", "fr"),
-        default=argparse.SUPPRESS,
-        help=tr("language of the output", "langue de la sortie"),
     )
     p.add_argument(
         "--format",
@@ -159,7 +130,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def _run_lqr(args: argparse.Namespace) -> int:
-    params = resolve(args.preset, args.set, args.params)
+    params = params_from_args(args)
     if args.q is not None and args.Q_diag is not None:
         raise GeerosInputError(tr("give --q or --Q, not both", "donnez --q ou --Q, pas les deux"))
     Q: Any = None
@@ -175,7 +146,7 @@ def _run_lqr(args: argparse.Namespace) -> int:
 
 
 def _run_place(args: argparse.Namespace) -> int:
-    params = resolve(args.preset, args.set, args.params)
+    params = params_from_args(args)
     pb = _parse_complex(args.poles_b, "--poles-b") if args.poles_b is not None else None
     py = _parse_complex(args.poles_y, "--poles-y") if args.poles_y is not None else None
     d = design.place(params, pb, py, dt=args.dt, domain=args.domain)
@@ -183,7 +154,7 @@ def _run_place(args: argparse.Namespace) -> int:
 
 
 def _run_stock(args: argparse.Namespace) -> int:
-    params = resolve(args.preset, args.set, args.params)
+    params = params_from_args(args)
     return _emit(design.stock_design(params, dt=args.dt), args.format)
 
 

@@ -19,13 +19,8 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from geeros.cli.model_cmd import (
-    FORMATS_DATA,
-    add_command,
-    add_param_options,
-    params_from_args,
-    write_output,
-)
+from geeros.cli.common import add_param_options, params_from_args
+from geeros.cli.model_cmd import FORMATS_DATA, add_command, write_output
 from geeros.i18n import tr
 from geeros.linear import MEASURED, Linearization, SeedLinearization, linearize, seed_linearization
 from geeros.params import PRESETS, ParameterSet

@@ -10,8 +10,8 @@ Subcommands:
   [--set NAME=VALUE ...] [--format text|json]`` evaluates the state derivative
   ``dx/dt = f(t, x, u, params)`` at one point with the generated kernels.
 
-The parameter options (``--preset``, ``--params``, ``--set``) are shared with
-``geeros linearize`` through :func:`add_param_options` and :func:`params_from_args`.
+The parameter options (``--preset``, ``--params``, ``--set``) come from
+:mod:`geeros.cli.common`, shared with ``geeros linearize`` and ``geeros design``.
 """
 
 from __future__ import annotations
@@ -25,9 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from geeros.cli.common import add_param_options, params_from_args
 from geeros.errors import GeerosInputError
 from geeros.i18n import tr
-from geeros.params import DEFAULT_PRESET, PRESETS, ParameterSet, resolve
+from geeros.params import ParameterSet
 
 FORMATS_EQ = ("text", "latex", "markdown")
 FORMATS_DATA = ("text", "json")
@@ -44,31 +45,6 @@ def add_command(subparsers: Any, name: str, help: str, description: str) -> argp
     text = tr("show this help and exit", "afficher cette aide et quitter")
     parser.add_argument("-h", "--help", action="help", help=text)
     return parser
-
-
-def add_param_options(parser: argparse.ArgumentParser) -> None:
-    """Add ``--preset``, ``--params`` and ``--set`` to a command's parser."""
-    parser.add_argument(
-        "--preset", default=DEFAULT_PRESET, choices=tuple(PRESETS),
-        help=tr("parameter preset (default: %(default)s, the seed's eq. 56)",
-                "jeu de paramètres (défaut : %(default)s, l'éq. 56 du document)"),
-    )  # fmt: skip
-    parser.add_argument(
-        "--params", metavar="FILE",
-        help=tr("TOML parameter file (replaces --preset)",
-                "fichier de paramètres TOML (remplace --preset)"),
-    )  # fmt: skip
-    parser.add_argument(
-        "--set", dest="overrides", metavar="NAME=VALUE", nargs="+", action="extend",
-        default=[],
-        help=tr("override parameters, e.g. --set W=0.14 K=0.02 (SI units)",
-                "modifier des paramètres, p. ex. --set W=0.14 K=0.02 (unités SI)"),
-    )  # fmt: skip
-
-
-def params_from_args(args: argparse.Namespace) -> ParameterSet:
-    """The parameter set the options name (raises ``ParameterError`` on bad values)."""
-    return resolve(args.preset, args.overrides, file=args.params)
 
 
 def parse_assignments(items: Iterable[str], allowed: Sequence[str], option: str,

@@ -81,13 +81,6 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help=tr("skip the animation (faster)", "sans animation (plus rapide)"),
     )
-    # Also accepted after the command; SUPPRESS keeps a `geeros --lang fr simulate` intact.
-    p.add_argument(
-        "--lang",
-        choices=("en", "fr"),
-        default=argparse.SUPPRESS,
-        help=tr("language of messages", "langue des messages"),
-    )
     p.add_argument(
         "--report-lang",
         choices=("en", "fr", "both"),

@@ -1,0 +1,33 @@
+"""Options shared by several commands: the parameter set (``--preset``, ``--params``, ``--set``)."""
+
+from __future__ import annotations
+
+import argparse
+
+from geeros.i18n import tr
+from geeros.params import DEFAULT_PRESET, PRESETS, ParameterSet, resolve
+
+
+def add_param_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--preset``, ``--params`` and ``--set`` to a command's parser."""
+    parser.add_argument(
+        "--preset", default=DEFAULT_PRESET, choices=tuple(PRESETS),
+        help=tr("parameter preset (default: %(default)s, the seed's eq. 56)",
+                "jeu de paramètres (défaut : %(default)s, l'éq. 56 du document)"),
+    )  # fmt: skip
+    parser.add_argument(
+        "--params", metavar="FILE",
+        help=tr("TOML parameter file (replaces --preset)",
+                "fichier de paramètres TOML (remplace --preset)"),
+    )  # fmt: skip
+    parser.add_argument(
+        "--set", dest="overrides", metavar="NAME=VALUE", nargs="+", action="extend",
+        default=[],
+        help=tr("override parameters, e.g. --set W=0.14 K=0.02 (SI units)",
+                "modifier des paramètres, p. ex. --set W=0.14 K=0.02 (unités SI)"),
+    )  # fmt: skip
+
+
+def params_from_args(args: argparse.Namespace) -> ParameterSet:
+    """The parameter set the options name (raises ``ParameterError`` on bad values)."""
+    return resolve(args.preset, args.overrides, file=args.params)
