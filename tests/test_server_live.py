@@ -421,12 +421,14 @@ def test_twenty_clients_for_ten_seconds_miss_under_one_percent(tmp_path: Path) -
             m0, t0 = twin.stats.missed, twin.stats.ticks
             await asyncio.sleep(10.0)
             missed, ticks = twin.stats.missed - m0, twin.stats.ticks - t0
+            summary.append(twin.stats.summary())
             for task in tasks:
                 task.cancel()
             return missed, ticks, counts
 
+    summary: list[str] = []
     missed, ticks, counts = run(scenario())
     # The acceptance figure: under 1 % of the deadlines missed with 20 clients.
-    assert ticks >= 990 and missed < 0.01 * ticks, (missed, ticks)
+    assert ticks >= 990 and missed < 0.01 * ticks, (missed, ticks, summary)
     # Each client is served at 10 Hz: ~105 messages in 10.5 s (10 % margin).
     assert min(counts) >= 95, counts

@@ -3,9 +3,13 @@
 A dedicated thread runs the control loop: one :meth:`TwinCore.step` (a 10 ms control
 period of the engine, the plant at 1 kHz inside, in C) per period, against absolute
 deadlines on the monotonic clock, ``deadline_k = start + k * dt``, so that lateness never
-accumulates into drift. A tick that starts more than :data:`LATE_THRESHOLD_S` after its
-deadline counts as a missed deadline; it still runs at once and the following ticks keep
-their absolute deadlines, so the twin catches up. If the loop falls more than
+accumulates into drift. Tick k is released at ``deadline_k`` and must finish by the next
+release, ``deadline_k + dt`` (the implicit deadline of a periodic task); a tick that finishes
+later is a missed deadline. A late tick still runs at once and the following ticks keep
+their absolute deadlines, so the twin catches up. Ticks that merely *start* more than
+:data:`LATE_THRESHOLD_S` late (scheduler or interpreter-lock wake-up latency, the kind of
+jitter the robot's own program absorbs by measuring dt2) are counted apart, in
+``late_starts``, with a histogram of lateness. If the loop falls more than
 :data:`RESYNC_AFTER_S` behind (the machine was suspended, say), the periods it cannot
 catch up are counted as missed and skipped, and the schedule restarts from now.
 
@@ -136,8 +140,10 @@ class TwinStats:
     ticks : int
         Control periods run.
     missed : int
-        Missed deadlines: ticks started more than :data:`LATE_THRESHOLD_S` late, plus
-        periods skipped by a resynchronisation.
+        Missed deadlines: ticks that finished after the end of their period, plus periods
+        skipped by a resynchronisation.
+    late_starts : int
+        Ticks that started more than :data:`LATE_THRESHOLD_S` after their release.
     max_late_s : float
         Largest lateness of a tick's start (s).
     step_time_sum_s, step_time_max_s : float
@@ -146,6 +152,7 @@ class TwinStats:
 
     ticks: int = 0
     missed: int = 0
+    late_starts: int = 0
     max_late_s: float = 0.0
     step_time_sum_s: float = 0.0
     step_time_max_s: float = 0.0
@@ -156,6 +163,7 @@ class TwinStats:
         """One line for the log."""
         mean = self.step_time_sum_s / self.ticks if self.ticks else 0.0
         return (f"{self.ticks} ticks, {self.missed} missed ({100 * self.missed_fraction:.2f} %), "
+                f"{self.late_starts} started over {1e3 * LATE_THRESHOLD_S:.0f} ms late, "
                 f"max lateness {1e3 * self.max_late_s:.1f} ms, lateness histogram "
                 f"<1/1-2/2-5/5-10/>10 ms {self.late_histogram}, tick work mean "
                 f"{1e3 * mean:.2f} ms, max {1e3 * self.step_time_max_s:.1f} ms")  # fmt: skip
@@ -315,7 +323,7 @@ class Twin:
     dt : float
         Control period (s).
     late_threshold_s : float
-        Lateness beyond which a tick counts as a missed deadline (s).
+        Start lateness beyond which a tick counts in ``stats.late_starts`` (s).
     """
 
     def __init__(
@@ -438,10 +446,10 @@ class Twin:
                 skipped = int(late / dt)
                 stats.missed += skipped
                 log.warning("twin loop %.0f ms behind: %d periods skipped", late * 1e3, skipped)
-                start, k = now, 0
+                start, k, deadline = now, 0, now
                 late = 0.0
             elif late > self.late_threshold_s:
-                stats.missed += 1
+                stats.late_starts += 1
             stats.max_late_s = max(stats.max_late_s, late)
             stats.late_histogram[_late_bin(late)] += 1
             try:
@@ -450,7 +458,10 @@ class Twin:
                 # A bug in a core must not kill the server silently: log it, freeze.
                 log.exception("twin tick failed; the twin pauses")
                 self._paused = True
-            busy = time.monotonic() - now
+            finished = time.monotonic()
+            if finished > deadline + dt:
+                stats.missed += 1
+            busy = finished - now
             stats.step_time_sum_s += busy
             stats.step_time_max_s = max(stats.step_time_max_s, busy)
             stats.ticks += 1
