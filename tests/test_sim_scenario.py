@@ -37,12 +37,14 @@ duration_s = 0.1
 
 
 @pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_scenarios_load_and_repo_copies_match(name):
+def test_shipped_scenarios_load_and_the_repo_path_is_the_packaged_file(name):
+    # scenarios/ at the repository root (the README's first command) is a link to the
+    # packaged scenarios: one copy of each file.
     sc = load_scenario(name)
     assert sc.name == name and sc.description_en and sc.description_fr
-    assert (ROOT / "scenarios" / f"{name}.toml").read_text() == (
+    assert (ROOT / "scenarios" / f"{name}.toml").resolve() == (
         SCENARIO_DIR / f"{name}.toml"
-    ).read_text()
+    ).resolve()
 
 
 def test_default_and_fall_scenarios_behave():
