@@ -87,12 +87,13 @@ def _solver(eom: list[sp.Expr]) -> Reference:
 @pytest.fixture(scope="module")
 def references() -> dict[str, Reference]:
     dv = s.derive()
-    # Rigid: eqs. (44)-(46), the equations of motion in V_x, V_psi, with the external Q.
-    rigid = [_plain(dv.equations[k].relations[0][0]) for k in (44, 45, 46)]
+    Q = s.DISTURBANCE_SYMBOLS
+    # Rigid: eqs. (44)-(46), the equations of motion in V_x, V_psi (printed, as in the seed,
+    # with Q = 0), minus the external generalised forces Q (they add to eqs. 23-25).
+    rigid = [_plain(dv.equations[44 + k].relations[0][0]) - Q[k] for k in range(3)]
     # Inductance kept: Lagrange (23)-(25) = torques (26)-(28) via (34)-(35), plus Q.
     F_RD, F_RG, F_th = (dv.rhs(k) for k in (26, 27, 28))
     forces = [F_RD + F_RG, F_th, s.W * (F_RD - F_RG) / (2 * s.R)]
-    Q = s.DISTURBANCE_SYMBOLS
     induct = [_plain(dv.rhs(23 + k) - forces[k] - Q[k]) for k in range(3)]
     return {"rigid": _solver(rigid), "inductance": _solver(induct)}
 

@@ -14,7 +14,9 @@ the seed. Two deliberate generalisations, which reduce to the seed when set as n
 * the motor constant ``K`` is split into ``K_t`` (torque, eqs. 26-28) and ``K_b``
   (back-EMF, eqs. 29-30); the seed's forms are recovered with ``K_t = K_b = K``;
 * external generalised forces ``Q_theta_m``, ``Q_theta``, ``Q_psi`` (pushes, payload
-  torques) are added to eqs. (23)-(25); the seed's forms are recovered with them at zero.
+  torques) are added to eqs. (23)-(25) in the objects the numeric model is generated from
+  (``Derivation.mass_matrix``, ``forcing``, ``forcing_with_currents``); the numbered
+  equations (38)-(62) are printed as the seed has them, with ``Q = 0``.
 
 This module imports SymPy and is never imported by ``import geeros``.
 """
@@ -354,14 +356,21 @@ def derive() -> Derivation:
     dv.add(37, "Yaw generalised force in psi", "F_psi", (F_psi_s, F_ps_q))
 
     # --- Equations of motion (38)-(40): Lagrange's left side minus the forces, = 0,
-    # with the external generalised forces Q (zero in the seed).
+    # with the external generalised forces Q for the numeric model; the numbered
+    # equations are the seed's (Q = 0).
+    no_q = dict.fromkeys(DISTURBANCE_SYMBOLS, 0)
     eom = [
         sp.expand(lhs_tm - F_tm_q - Q_theta_m),
         sp.expand(lhs_th - F_th_q - Q_theta),
         sp.expand(lhs_ps - F_ps_q - Q_psi),
     ]
     for k, (eq, fr) in enumerate(zip(eom, ("en theta_m", "en theta", "en psi"), strict=True)):
-        dv.add(38 + k, f"Equation of motion {k + 1} (= 0)", f"Equation du mouvement {fr}", (eq, 0))
+        dv.add(
+            38 + k,
+            f"Equation of motion {k + 1} (= 0)",
+            f"Equation du mouvement {fr}",
+            (eq.subs(no_q), 0),
+        )
 
     # --- Change of input, eqs. (41)-(43), and the equations of motion in V_x, V_psi (44)-(46).
     dv.add(
@@ -385,7 +394,7 @@ def derive() -> Derivation:
             44 + k,
             f"Equation of motion {k + 1} in V_x, V_psi (= 0)",
             f"Equation du mouvement {k + 1} en V_x, V_psi",
-            (eq, 0),
+            (eq.subs(no_q), 0),
         )
 
     # --- Velocities (47)-(49).
@@ -410,7 +419,7 @@ def derive() -> Derivation:
             50 + k,
             f"Equation of motion {k + 1} solved for d{dd.args[0].func}/dt",
             f"Equation {k + 1} résolue",
-            (dd, sp.solve(eq, dd)[0]),
+            (dd, sp.solve(eq.subs(no_q), dd)[0]),
         )
     # (53)-(55): the explicit ODE, by solving the linear system in the accelerations.
     acc = sp.Matrix(own)
@@ -421,7 +430,7 @@ def derive() -> Derivation:
             53 + k,
             f"Explicit ODE for d{dd.args[0].func}/dt",
             f"Système explicite {k + 1}",
-            (dd, _solve_block(mass, force)[k]),
+            (dd, _solve_block(mass, force.subs(no_q))[k]),
         )
 
     # --- Objects for the numeric model (in plain state symbols).
