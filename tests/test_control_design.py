@@ -319,6 +319,11 @@ def test_cli_stock_and_overrides(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["params"]["W"] == 0.15
     assert out["K_b"] == list(design.STOCK_K_B)
+    # The loop with the program's estimator, as pairs [re, im] in z.
+    p = preset("program").with_overrides({"W": 0.15})
+    expected = design.program_estimator_poles(p, design.STOCK_K_B)
+    got = np.array([complex(re, im) for re, im in out["poles_with_estimator"]["poles_discrete"]])
+    np.testing.assert_allclose(got, expected, atol=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -342,3 +347,67 @@ def test_cli_bad_input_exit_2(args, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "error" in err
+
+
+# --- The loop as the program runs it: complementary filter + real accelerometer -----------
+
+
+def _continuous_estimator_loop(K_b: np.ndarray, tau: float, h: float, contamination: bool):
+    """Independent continuous-time model: thetaest' = omega + (thetames - thetaest) / tau,
+    thetames = theta - (dv_m/dt + h domega/dt) / g, V_x = -K_b [thetaest, v_m, omega, eta]."""
+    p = preset("document")
+    lin = linearize(p)
+    i = [lin.index(s) for s in ("theta", "v_m", "omega")]
+    A = lin.A[np.ix_(i, i)]
+    B = (lin.B @ np.array([[1.0], [1.0]]))[i, 0]  # V_x drives both wheels
+    # z = [theta, v_m, omega, eta_v, thetaest]
+    F = np.array([0.0, -K_b[1], -K_b[2], -K_b[3], -K_b[0]])
+    Acl = np.zeros((5, 5))
+    Acl[:3, :3] = A
+    Acl[:3] += np.outer(B, F)
+    Acl[3, 1] = 1.0
+    meas = np.eye(5)[0]
+    if contamination:
+        meas = meas - (Acl[1] + h * Acl[2]) / p.g
+    Acl[4] = np.eye(5)[2] + (meas - np.eye(5)[4]) / tau
+    return np.linalg.eigvals(Acl)
+
+
+@pytest.mark.parametrize("contamination", [True, False])
+def test_program_estimator_poles_match_the_continuous_loop(contamination: bool) -> None:
+    # The sampled loop (filter as Geeros.py writes it, accelerometer sampled with the held
+    # voltage) against an independent continuous model: the three slow poles (the filter
+    # and speed modes, |s| < 2 rad/s) agree to 3 %, the effect of sampling such slow modes
+    # at 10 ms (the fast pair moves more, ~10 %, as for the ideal loop).
+    K = np.array(design.STOCK_K_B, float)
+    z = design.program_estimator_poles(preset("document"), K, contamination=contamination)
+    s_disc = np.log(z[np.abs(z) > 1e-9].astype(complex)) / 0.01
+    s_cont = _continuous_estimator_loop(K, 1.0, 0.1, contamination)
+    slow_d = sorted(s_disc[np.abs(s_disc) < 3], key=lambda c: (c.real, c.imag))
+    slow_c = sorted(s_cont[np.abs(s_cont) < 3], key=lambda c: (c.real, c.imag))
+    assert len(slow_d) == len(slow_c) == 3
+    for a, b in zip(slow_d, slow_c, strict=True):
+        assert abs(a - b) < 0.03 * abs(b), (slow_d, slow_c)
+
+
+def test_accelerometer_contamination_reduces_the_damping_of_the_stock_loop() -> None:
+    # The reference: "with the accelerometer's contamination the slow filter mode is close
+    # to marginal, so the sensor model matters". Here the slow complex pair's damping
+    # drops from ~0.74 (ideal inclinometer) to ~0.44 with the body's acceleration felt.
+    K = np.array(design.STOCK_K_B, float)
+
+    def damping_of_slow_pair(contamination: bool) -> float:
+        z = design.program_estimator_poles(preset("document"), K, contamination=contamination)
+        s = np.log(z[np.abs(z) > 1e-9].astype(complex)) / 0.01
+        pair = next(c for c in s if abs(c) < 3 and c.imag > 1e-6)
+        return float(-pair.real / abs(pair))
+
+    ideal, real = damping_of_slow_pair(False), damping_of_slow_pair(True)
+    assert 0.6 < ideal < 0.8 and 0.35 < real < 0.5 and real < ideal
+
+
+def test_program_estimator_poles_refuse_bad_input() -> None:
+    with pytest.raises(GeerosInputError, match="tau"):
+        design.program_estimator_poles(preset(), design.STOCK_K_B, tau=0.0)
+    with pytest.raises(GeerosInputError, match="imu_height"):
+        design.program_estimator_poles(preset(), design.STOCK_K_B, imu_height=float("nan"))

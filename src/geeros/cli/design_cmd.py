@@ -313,6 +313,21 @@ def format_design(d: design.Design) -> str:
     lines.append("")
     lines.append(
         tr(
+            f"Balance poles as the program runs it: complementary filter (tau = 1 s) fed by "
+            f"the accelerometer, which also feels the body's acceleration (IMU at "
+            f"h = {d.params.a:g} m)",
+            f"Pôles d'équilibre tels que le programme les obtient : filtre complémentaire "
+            f"(tau = 1 s) alimenté par l'accéléromètre, qui ressent aussi l'accélération du "
+            f"corps (IMU à h = {d.params.a:g} m)",
+        )
+    )
+    for z in d.estimator_poles():
+        # s = ln(z) / dt; a pole at z = 0 (a pure one-period delay) has no s image.
+        s_text = _c(complex(np.log(complex(z))) / d.dt) + " rad/s" if abs(z) > 1e-12 else "-"
+        lines.append(f"  z = {_c(complex(z), 6):>24s}   s = {s_text}")
+    lines.append("")
+    lines.append(
+        tr(
             "In the program's PI form, to paste into Geeros.py:",
             "Sous la forme PI du programme, à coller dans Geeros.py :",
         )

@@ -206,6 +206,11 @@ class Design:
         lines = [header] + [f"{name} = {value:.6g}" for name, value in self.pi_form().items()]
         return "\n".join(lines) + "\n"
 
+    def estimator_poles(self, tau: float = 1.0, imu_height: float | None = None) -> np.ndarray:
+        """Sampled balance poles with the program's complementary filter and a real
+        accelerometer (see :func:`program_estimator_poles`)."""
+        return program_estimator_poles(self.params, self.K_b, self.dt, tau, imu_height)
+
     @property
     def stable(self) -> bool:
         """True when the sampled closed loops are stable (all ``|z| < 1``)."""
@@ -226,6 +231,11 @@ class Design:
             "free_modes": "x_m, y_m, psi, theta_m: s = 0 (z = 1), not fed back",
             "stable": self.stable,
             "margins": {k: m.to_dict() for k, m in self.margins.items()},
+            "poles_with_estimator": {
+                "tau_s": 1.0,
+                "imu_height_m": self.params.a,
+                "poles_discrete": _pairs(self.estimator_poles()),
+            },
             "pi_form": self.pi_form(),
             "params": {"name": self.params.name, **self.params.to_dict()},
         }
@@ -431,6 +441,89 @@ def stock_design(params: ParameterSet, dt: float = 0.01) -> Design:
     return _make_design(
         "stock", "discrete", params, models, np.array(STOCK_K_B), np.array(STOCK_K_Y)
     )
+
+
+def program_estimator_poles(
+    params: ParameterSet,
+    K_b: ArrayLike,
+    dt: float = 0.01,
+    tau: float = 1.0,
+    imu_height: float | None = None,
+    contamination: bool = True,
+) -> np.ndarray:
+    """Sampled balance-loop poles when the tilt comes from the program's estimator.
+
+    The designs assume the tilt is measured; the robot's program estimates it with its
+    complementary filter ``thetaest_k = (tau dt omega_k + dt thetames_k + tau
+    thetaest_{k-1}) / (dt + tau)``, and its accelerometer reads, linearised,
+    ``thetames = theta - (dv_m/dt + h domega/dt) / g``: the body's own acceleration at the
+    IMU height ``h`` enters the tilt measurement (:func:`geeros.model.symbolic.imu_expressions`).
+    The accelerations at the sample instant depend on the voltage still held from the
+    previous period, so the loop's state is ``[theta, v_m, omega, eta_v, thetaest_prev,
+    V_x_prev]``, with ``V_x = -K_b [thetaest, v_m, omega, eta_v]``.
+
+    Parameters
+    ----------
+    params : ParameterSet
+        Physical parameters.
+    K_b : array_like, shape (4,)
+        Balance gains (the stock law: ``[-23.3, -15.3, -1.87, -6.8]``).
+    dt : float
+        Control period (s).
+    tau : float
+        Filter time constant (s); the program's is 1 s.
+    imu_height : float, optional
+        IMU height above the axle (m); default the body height ``a``.
+    contamination : bool
+        ``False`` measures ``thetames = theta`` (an ideal inclinometer), to compare.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        Closed-loop poles in z, sorted by decreasing modulus (the slowest first).
+
+    Examples
+    --------
+    >>> from geeros.params import preset
+    >>> z = program_estimator_poles(preset("document"), STOCK_K_B)
+    >>> bool(np.all(np.abs(z) < 1))
+    True
+    """
+    dt = _check_dt(dt)
+    if not (math.isfinite(tau) and tau > 0):
+        raise GeerosInputError(f"tau = {tau!r} must be a positive number of seconds")
+    h = float(params.a if imu_height is None else imu_height)
+    if not (math.isfinite(h) and 0 <= h <= 2):
+        raise GeerosInputError(f"imu_height = {imu_height!r} must be in [0, 2] m")
+    K = np.asarray(K_b, float).reshape(4)
+    models = augmented_models(params, dt)
+    Ac, Bc = models.Ac_b[:3, :3], models.Bc_b[:3, 0]
+    Ad, Bd = models.Ad_b[:3, :3], models.Bd_b[:3, 0]
+    n = 6  # theta, v_m, omega, eta_v, thetaest_prev, V_x_prev
+    # thetames_k over the loop state: theta_k minus the body's acceleration at h, over g.
+    meas = np.zeros(n)
+    meas[0] = 1.0
+    if contamination:
+        acc = np.zeros(n)
+        acc[:3] = Ac[1] + h * Ac[2]
+        acc[5] = Bc[1] + h * Bc[2]
+        meas -= acc / params.g
+    a_om, a_th, a_prev = tau * dt / (dt + tau), dt / (dt + tau), tau / (dt + tau)
+    est = a_th * meas
+    est[2] += a_om
+    est[4] += a_prev
+    # V_x,k = -K_b [thetaest_k, v_m, omega, eta_v]
+    F = -K[0] * est
+    F[1:4] -= K[1:4]
+    Acl = np.zeros((n, n))
+    Acl[:3, :3] = Ad
+    Acl[:3] += np.outer(Bd, F)
+    Acl[3, 3] = 1.0
+    Acl[3, 1] = dt  # eta_v[k+1] = eta_v[k] + dt v_m[k] (vref = 0)
+    Acl[4] = est
+    Acl[5] = F
+    z = np.linalg.eigvals(Acl)
+    return z[np.argsort(-np.abs(z), kind="stable")]
 
 
 def closed_loop_poles(
