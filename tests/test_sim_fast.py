@@ -10,6 +10,7 @@ an encoder count or a PWM step somewhere in these runs and show up as a large di
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -182,7 +183,9 @@ def test_event_buffer_regrows(monkeypatch):
 def test_auto_uses_the_fast_path(monkeypatch):
     calls = []
     real = fast.run
-    monkeypatch.setattr(fast, "run", lambda config: calls.append(config) or real(config))
+    monkeypatch.setattr(
+        fast, "run", lambda config, **kw: calls.append(config) or real(config, **kw)
+    )
     simulate(SimConfig(duration=0.2))
     assert len(calls) == 1
     simulate(SimConfig(duration=0.2, fast=False))
@@ -247,3 +250,17 @@ def test_profile_samples_equal_the_scalar_call():
     t = np.arange(200) * 0.01
     np.testing.assert_array_equal(fast.profile_samples(p, t), [p(float(tk)) for tk in t])
     np.testing.assert_array_equal(fast.profile_samples(Profile(), t), np.zeros(200))
+
+
+def test_compiled_batch_reports_progress_per_robot_and_the_same_result():
+    # A long batch shows progress: the compiled loop reports the fraction of robots done,
+    # about every 1 % (here every 2 of 250 robots), increasing to exactly 1; reporting
+    # does not change the result.
+    cfg = SimConfig(duration=0.5, seed=3)
+    seen: list[float] = []
+    with_progress = simulate(cfg, n=250, progress=seen.append, fast=True)
+    assert len(seen) == 125 and seen[0] == pytest.approx(2 / 250) and seen[-1] == 1.0
+    assert all(b > a for a, b in itertools.pairwise(seen))
+    plain = simulate(cfg, n=250, fast=True)
+    for k in plain.signals:
+        assert np.array_equal(with_progress.signals[k], plain.signals[k]), k

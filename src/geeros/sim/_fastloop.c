@@ -76,6 +76,8 @@ typedef struct {
     long *events;               /* (capacity, 3) output: tick, robot, code */
     long capacity;
     long *status;               /* (n,) output: 0 ok, 1 fell, 2 diverged */
+    void (*progress)(long done, long total); /* optional: called every progress_every robots */
+    long progress_every;
 } geeros_fast_arrays;
 
 enum { EV_START = 1, EV_FALL = 2, EV_DIVERGED = 3, EV_GROUND = 4 };
@@ -364,6 +366,8 @@ long geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
             u[1] = ap1;
         }
         A->status[r] = status;
+        if (A->progress && ((r + 1) % A->progress_every == 0 || r + 1 == n))
+            A->progress(r + 1, n);
     }
     return n_events;
 }

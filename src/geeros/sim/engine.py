@@ -602,7 +602,7 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         Batch size override (shared parameters and initial state).
     progress : callable, optional
         Called with the fraction done (0..1) about every 1 % of the run (the compiled
-        path calls it once, at the end).
+        path: of the robots, which it runs one after the other).
     fast : {"auto", True, False}, optional
         Overrides ``config.fast``: the compiled loop (:mod:`geeros.sim.fast`, the same
         results) or the Python step code.
@@ -634,10 +634,7 @@ def simulate(config: SimConfig | Any, n: int | None = None,
 
         why = fastloop.supports(config)
         if why:
-            result = fastloop.run(config)
-            if progress is not None:
-                progress(1.0)
-            return result
+            return fastloop.run(config, progress=progress)
         if mode is True:
             raise GeerosInputError(f"fast=True: {why.reason}")
     sim = Simulation(config)

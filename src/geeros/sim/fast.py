@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -84,6 +85,10 @@ class _Config(ctypes.Structure):
     ]  # fmt: skip
 
 
+#: ``void (*)(long done, long total)``: robots finished so far, for a progress display.
+_PROGRESS = ctypes.CFUNCTYPE(None, ctypes.c_long, ctypes.c_long)
+
+
 class _Arrays(ctypes.Structure):
     """Mirror of ``geeros_fast_arrays`` in ``_fastloop.c`` (pointers to NumPy buffers)."""
 
@@ -92,7 +97,7 @@ class _Arrays(ctypes.Structure):
                              "load_offset", "push_frac", "push_sign", "push_force",
                              "push_height", "push_lateral", "z", "e", "bias", "vxref",
                              "xiref", "gains", "mult", "hist", "signals", "events")),
-        ("capacity", _L), ("status", _P),
+        ("capacity", _L), ("status", _P), ("progress", _PROGRESS), ("progress_every", _L),
     ]  # fmt: skip
 
 
@@ -201,7 +206,8 @@ def _noise(noise: NoiseSource, ticks: int) -> np.ndarray:
     return z
 
 
-def run(config: Any, n: int | None = None) -> SimResult:
+def run(config: Any, n: int | None = None,
+        progress: Callable[[float], None] | None = None) -> SimResult:  # fmt: skip
     """A whole closed-loop run in C; the same :class:`SimResult` as the Python engine.
 
     Parameters
@@ -210,6 +216,8 @@ def run(config: Any, n: int | None = None) -> SimResult:
         The run; :func:`supports` must accept it.
     n : int, optional
         Batch size override (shared parameters and initial state).
+    progress : callable, optional
+        Called with the fraction of robots done (0..1), about every 1 % of the batch.
 
     Raises
     ------
@@ -310,12 +318,15 @@ def run(config: Any, n: int | None = None) -> SimResult:
     status = np.zeros(N, dtype=np.int64)
     capacity = _initial_capacity(N)
     fn = _library()
+    report = _PROGRESS(lambda done, total: progress(done / total)) if progress else _PROGRESS()
     while True:
         events = np.zeros((capacity, 3), dtype=np.int64)
         arrays = _Arrays(
             **{k: v.ctypes.data for k, v in buffers.items()},
             events=events.ctypes.data, capacity=capacity, status=status.ctypes.data,
+            progress=report, progress_every=max(N // 100, 1),
         )  # fmt: skip
+        report = _PROGRESS()  # a second pass (more events than room) reports nothing
         count = int(fn(ctypes.byref(cfg), ctypes.byref(arrays)))
         if count <= capacity:
             break
