@@ -153,9 +153,11 @@ def test_drive_through_the_robots_protocol_then_command_timeout(tmp_path: Path) 
                 speed = float(received[-1][1]["Vitesse longitudinale"])
                 assert received[-1][1]["Consigne vitesse longitudinale"] == "0.20"
                 # The stock speed loop (poles -1.09 +- 1.04j, the integrator acting alone
-                # on the set-point) brings the encoder speed to 0.20 m/s with a time
-                # constant near 1 s: after 3 s it is within 0.05 m/s of it.
-                assert abs(speed - 0.20) < 0.05, received[-1]
+                # on the set-point) brings the speed to 0.20 m/s with a time constant near
+                # 1 s: its linear digital closed loop (stock_closed_loop) gives 0.203-0.207
+                # over 2.5-3 s. Bound 0.02: that, plus an encoder count over the 10-period
+                # window (0.0035 m/s), the 2-decimal format (0.005) and sensor noise.
+                assert abs(speed - 0.20) < 0.02, received[-1]
                 await asyncio.sleep(2.6)
                 task.cancel()
             zero = [(t, m) for t, m in received if t > t_last_send
