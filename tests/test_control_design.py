@@ -411,3 +411,20 @@ def test_program_estimator_poles_refuse_bad_input() -> None:
         design.program_estimator_poles(preset(), design.STOCK_K_B, tau=0.0)
     with pytest.raises(GeerosInputError, match="imu_height"):
         design.program_estimator_poles(preset(), design.STOCK_K_B, imu_height=float("nan"))
+
+
+def test_program_estimator_poles_equal_the_programs_own_digital_loop() -> None:
+    # Two independent builds of the digital stock loop with the complementary filter on an
+    # ideal inclinometer: geeros.control.program.stock_closed_loop (balance + yaw, states
+    # [theta, v_m, omega, xi, thetaest_prev, I_v, I_xi]) and program_estimator_poles (balance
+    # only, plus the held-voltage state, a pole at z = 0). The balance poles must coincide.
+    from geeros.control.program import stock_closed_loop
+
+    p = preset("document")
+    full = np.linalg.eigvals(stock_closed_loop(p, dt=0.01).A)
+    yaw = design.stock_design(p).poles_discrete[4:]
+    balance = [z for z in full if np.min(np.abs(yaw - z)) > 1e-9]
+    ours = design.program_estimator_poles(p, design.STOCK_K_B, contamination=False)
+    ours = ours[np.abs(ours) > 1e-9]
+    key = lambda z: (round(z.real, 9), round(z.imag, 9))  # noqa: E731
+    np.testing.assert_allclose(sorted(balance, key=key), sorted(ours, key=key), atol=1e-12)
