@@ -71,9 +71,13 @@ def public_callables() -> list[tuple[str, object, tuple[str, ...]]]:
 
 def test_the_reference_covers_the_new_api() -> None:
     mods = documented_modules()
-    for name in ("geeros", "geeros.sim.engine", "geeros.sim.result", "geeros.gym.envs"):
+    for name in ("geeros", "geeros.sim.engine", "geeros.sim.result", "geeros.gym.envs",
+                 "geeros.params", "geeros.sim.sensors", "geeros.control.controllers",
+                 "geeros.control.estimators", "geeros.control.design",
+                 "geeros.control.design_result", "geeros.control.blocks",
+                 "geeros.control.design_inputs"):  # fmt: skip
         assert name in mods
-    assert len(public_callables()) >= 105  # 110 when written
+    assert len(public_callables()) >= 170  # 177 when the control and sensor modules joined
 
 
 def _id(value: object) -> str:

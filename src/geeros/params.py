@@ -45,7 +45,21 @@ from geeros.i18n import tr
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """Description of one physical parameter: symbol, unit, meaning and allowed range."""
+    """Description of one physical parameter: symbol, unit, meaning and allowed range.
+
+    Attributes
+    ----------
+    name : str
+        The parameter's symbol, as in eq. 56 (``K`` split into ``K_t``, ``K_b``).
+    unit : str
+        Its SI unit, e.g. ``"kg m^2"``.
+    meaning_en, meaning_fr : str
+        What it is, in English and in French (quoted in error messages).
+    low, high : float
+        The allowed range; ``high`` is always included.
+    low_inclusive : bool
+        Whether ``low`` itself is allowed (``True`` where the lossless model needs zero).
+    """
 
     name: str
     unit: str
@@ -56,7 +70,23 @@ class ParameterSpec:
     low_inclusive: bool
 
     def check(self, value: Any) -> float:
-        """Return ``value`` as a float, or raise :class:`ParameterError` naming the range."""
+        """Return ``value`` as a float, or raise :class:`ParameterError` naming the range.
+
+        Parameters
+        ----------
+        value : float
+            The candidate value, in :attr:`unit`.
+
+        Returns
+        -------
+        float
+            ``value`` converted to a float.
+
+        Raises
+        ------
+        ParameterError
+            If ``value`` is not a number, is NaN or infinite, or is outside the range.
+        """
         # The type through the validation layer; the range here, with the meaning and unit.
         v = check.number(value, f"parameter {self.name}", finite=False, error=ParameterError)
         ok = (
@@ -216,7 +246,60 @@ class ParameterSet:
     """A validated set of the robot's physical parameters (SI units, eq. 56).
 
     Build one with :func:`preset`, :meth:`from_mapping` or :func:`load_toml`; the
-    constructor validates every value. ``name`` records the provenance.
+    constructor validates every value against :data:`PARAMETER_SPECS` and warns
+    (:class:`~geeros.errors.RigidBodyWarning`) when the inertias break the rigid-body
+    triangle inequalities (:meth:`rigid_body_violations`). ``name`` records the provenance.
+
+    Attributes
+    ----------
+    J_W : float
+        Inertia of one wheel about its axle, kg m^2.
+    J_m : float
+        Inertia of one motor rotor about its axis, kg m^2.
+    K_t : float
+        Motor torque constant, N m/A.
+    K_b : float
+        Motor back-EMF constant, V s/rad.
+    L : float
+        Motor inductance, H.
+    M : float
+        Mass of the body without the wheels, kg.
+    R : float
+        Wheel radius, m.
+    R_m : float
+        Motor winding resistance, ohm.
+    W : float
+        Distance between the wheels, m.
+    a : float
+        Body height, m (the centre of gravity is at ``a/2`` above the axle).
+    d : float
+        Motor viscous friction (wheel side), N m s/rad.
+    f_w : float
+        Wheel-ground viscous friction, N m s/rad.
+    g : float
+        Gravitational acceleration, m/s^2.
+    m : float
+        Mass of one wheel, kg.
+    n : float
+        Gear ratio (dimensionless, >= 1).
+    J_psi : float
+        Body inertia about its long axis (vertical when upright) through the centre of
+        gravity, kg m^2.
+    J_theta : float
+        Body inertia about the motor axis at the centre of gravity, kg m^2.
+    J_roll : float
+        Body inertia about its forward axis through the centre of gravity, kg m^2 (not in
+        the seed, which takes it equal to ``J_psi``).
+    J_Wd : float
+        Inertia of one wheel about a diameter, kg m^2 (not in the seed, which neglects it).
+    name : str
+        Provenance of the set (a preset's name, a file, ``"custom"``).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a number or is outside its range (:class:`ParameterSpec`), or
+        ``J_W`` exceeds ``m R^2`` (more than a thin ring of the wheel's mass and radius).
     """
 
     J_W: float
@@ -266,6 +349,12 @@ class ParameterSet:
         wheel (symmetric about its axle) ``2 J_Wd >= J_W``. The seed's set (eq. 56, roll
         inertia taken equal to ``J_psi``, no diameter inertia) breaks both: it is kept as
         the seed states it, with a warning; the ``rigid`` preset is a consistent body.
+
+        Returns
+        -------
+        list of str
+            One message (English or French, :func:`geeros.i18n.tr`) per broken
+            inequality; empty for a consistent body.
         """
         out = []
         body = {"J_theta": self.J_theta, "J_psi": self.J_psi, "J_roll": self.J_roll}
@@ -300,6 +389,21 @@ class ParameterSet:
     def from_mapping(cls, values: Mapping[str, Any], name: str = "custom") -> ParameterSet:
         """Build from a complete mapping of names to values (``K`` may stand for both).
 
+        ``J_roll`` defaults to ``J_psi`` and ``J_Wd`` to 0 (the seed's implicit values),
+        so files written before these two parameters existed stay valid.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            Every parameter of :data:`PARAMETER_NAMES` by name, SI units; ``K`` sets both
+            ``K_t`` and ``K_b`` (an explicit ``K_t`` or ``K_b`` wins over it).
+        name : str
+            Provenance recorded in :attr:`name`.
+
+        Returns
+        -------
+        ParameterSet
+
         Raises
         ------
         ParameterError
@@ -319,7 +423,25 @@ class ParameterSet:
         return cls(**flat, name=name)
 
     def with_overrides(self, overrides: Mapping[str, Any], name: str | None = None) -> ParameterSet:
-        """A copy with some values replaced (``K`` sets both ``K_t`` and ``K_b``)."""
+        """A copy with some values replaced (``K`` sets both ``K_t`` and ``K_b``).
+
+        Parameters
+        ----------
+        overrides : mapping of str to float
+            The values to replace, by parameter name (SI units). Empty: ``self`` is
+            returned unchanged.
+        name : str, optional
+            Provenance of the copy; default ``"<name>+overrides"``.
+
+        Returns
+        -------
+        ParameterSet
+
+        Raises
+        ------
+        ParameterError
+            If a name is unknown or a value is invalid.
+        """
         if not overrides:
             return self
         values = self.to_dict()
@@ -451,7 +573,17 @@ DEFAULT_PRESET = "document"
 
 
 def preset(name: str = DEFAULT_PRESET) -> ParameterSet:
-    """The named parameter preset (``document``, ``program`` or ``manual``).
+    """The named parameter preset (``document``, ``program``, ``manual`` or ``rigid``).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`PRESETS` (the module docstring's table gives each one's source).
+
+    Returns
+    -------
+    ParameterSet
+        The preset's values, with ``name`` as provenance.
 
     Raises
     ------
@@ -469,6 +601,26 @@ def preset(name: str = DEFAULT_PRESET) -> ParameterSet:
 def parse_overrides(items: Iterable[str]) -> dict[str, float]:
     """Parse ``NAME=VALUE`` strings (the CLI's ``--set``) into a mapping.
 
+    Parameters
+    ----------
+    items : iterable of str
+        ``NAME=VALUE`` strings; ``NAME`` a parameter or the alias ``K``, ``VALUE`` a
+        number in SI units. The values are not range-checked here (the
+        :class:`ParameterSet` they go into checks them).
+
+    Returns
+    -------
+    dict of str to float
+        The values by name, in the order given (a repeated name keeps its last value).
+
+    Raises
+    ------
+    ParameterError
+        If an item has no ``=`` or no name, the name is unknown, or the value is not a
+        number.
+
+    Examples
+    --------
     >>> parse_overrides(["W=0.14", "K=0.02"])
     {'W': 0.14, 'K': 0.02}
     """
@@ -502,7 +654,26 @@ def resolve(
     overrides: Iterable[str] = (),
     file: str | os.PathLike[str] | None = None,
 ) -> ParameterSet:
-    """Parameters from a TOML file or a preset, then ``--set`` overrides (the CLI's path)."""
+    """Parameters from a TOML file or a preset, then ``--set`` overrides (the CLI's path).
+
+    Parameters
+    ----------
+    preset_name : str
+        The preset to start from when no ``file`` is given (:func:`preset`).
+    overrides : iterable of str
+        ``NAME=VALUE`` strings (:func:`parse_overrides`), applied last.
+    file : str or path-like, optional
+        A TOML parameter file (:func:`load_toml`); when given, ``preset_name`` is unused.
+
+    Returns
+    -------
+    ParameterSet
+
+    Raises
+    ------
+    ParameterError
+        An unknown preset, an unreadable or invalid file, or a bad override.
+    """
     base = load_toml(file) if file is not None else preset(preset_name)
     return base.with_overrides(parse_overrides(overrides))
 
@@ -512,6 +683,22 @@ def load_toml(path: str | os.PathLike[str]) -> ParameterSet:
 
     The file holds either all parameters at top level, or ``preset = "name"`` plus any
     subset to override, optionally inside a ``[params]`` table.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file (UTF-8).
+
+    Returns
+    -------
+    ParameterSet
+        Its ``name`` records the file (``"<preset>+<path>"`` when it names a preset).
+
+    Raises
+    ------
+    ParameterError
+        If the file does not exist, is not valid TOML, or its values are invalid
+        (missing or unknown parameters, out-of-range values).
     """
     p = Path(path)
     try:
@@ -524,7 +711,27 @@ def load_toml(path: str | os.PathLike[str]) -> ParameterSet:
 
 
 def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:
-    """Build from a mapping that may name a ``preset`` and override some values."""
+    """Build from a mapping that may name a ``preset`` and override some values.
+
+    Parameters
+    ----------
+    table : mapping of str to Any
+        Parameter values by name (SI units), optionally ``preset = "name"`` (then the
+        others override that preset's values; otherwise all parameters are needed). A
+        ``name`` key is ignored.
+    source : str
+        Where the table comes from, used in error messages and the set's ``name``.
+
+    Returns
+    -------
+    ParameterSet
+
+    Raises
+    ------
+    ParameterError
+        If ``preset`` is not a string or not a preset, or a value is missing, unknown
+        or invalid.
+    """
     table = dict(table)
     base_name = table.pop("preset", None)
     table.pop("name", None)
@@ -536,7 +743,18 @@ def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:
 
 
 def save_toml(params: ParameterSet, path: str | os.PathLike[str]) -> None:
-    """Write all parameters to TOML atomically (no half-written file on failure)."""
+    """Write all parameters to TOML atomically (no half-written file on failure).
+
+    The file holds a ``[params]`` table with every parameter (SI units) and a comment
+    naming the set; :func:`load_toml` reads it back.
+
+    Parameters
+    ----------
+    params : ParameterSet
+        The set to write.
+    path : str or path-like
+        The file to write (replaced if it exists).
+    """
     import tomli_w
 
     body = tomli_w.dumps({"params": params.to_dict()})

@@ -87,6 +87,19 @@ class AugmentedModels:
 
     ``Ac_b (4, 4)``, ``Bc_b (4, 1)``: ``z_b' = Ac_b z_b + Bc_b V_x``; ``Ad_b``, ``Bd_b`` the
     sampled model (ZOH plant, forward-Euler integrator); likewise ``*_y`` for yaw (2 states).
+
+    Attributes
+    ----------
+    Ac_b, Bc_b : ndarray, shapes (4, 4) and (4, 1)
+        Continuous balance block on ``z_b = [theta, v_m, omega, eta_v]``, input ``V_x`` (V).
+    Ad_b, Bd_b : ndarray, shapes (4, 4) and (4, 1)
+        The balance block sampled at ``dt``.
+    Ac_y, Bc_y : ndarray, shapes (2, 2) and (2, 1)
+        Continuous yaw block on ``z_y = [xi, eta_xi]``, input ``V_psi`` (V).
+    Ad_y, Bd_y : ndarray, shapes (2, 2) and (2, 1)
+        The yaw block sampled at ``dt``.
+    dt : float
+        Sampling period, s.
     """
 
     Ac_b: np.ndarray
@@ -146,7 +159,25 @@ def _augment(block: ct.StateSpace, C: np.ndarray, dt: float) -> tuple[np.ndarray
 def closed_loop_poles(
     models: AugmentedModels, K_b: ArrayLike, K_y: ArrayLike
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous and sampled closed-loop poles (balance 4 then yaw 2) for given gains."""
+    """Continuous and sampled closed-loop poles (balance 4 then yaw 2) for given gains.
+
+    Parameters
+    ----------
+    models : AugmentedModels
+        The augmented blocks (:func:`augmented_models`).
+    K_b : array_like, shape (4,)
+        Balance gains, ``V_x = -K_b z_b`` (V/rad, V s/m, V s/rad, V/m).
+    K_y : array_like, shape (2,)
+        Yaw gains, ``V_psi = -K_y z_y`` (V s/rad, V/rad).
+
+    Returns
+    -------
+    poles_continuous : ndarray, shape (6,)
+        Eigenvalues of ``Ac - Bc K``, rad/s, each block fastest first (decreasing
+        ``|s|``; of a conjugate pair, positive imaginary part first).
+    poles_discrete : ndarray, shape (6,)
+        Eigenvalues of ``Ad - Bd K`` (z), each block fastest first (increasing ``|z|``).
+    """
     K_b = np.asarray(K_b, float).reshape(1, 4)
     K_y = np.asarray(K_y, float).reshape(1, 2)
     pc = np.concatenate(
@@ -173,6 +204,23 @@ def loop_margins(
     stability margin ``min |1 + L|`` is evaluated here on a dense frequency grid (up to
     1e4 rad/s, or the Nyquist frequency ``pi/dt``), because for an LQR loop ``|1 + L|``
     decreases monotonically to 1 and python-control then finds no minimum.
+
+    Parameters
+    ----------
+    models : AugmentedModels
+        The augmented blocks (:func:`augmented_models`).
+    K_b : ndarray, shape (4,)
+        Balance gains (V/rad, V s/m, V s/rad, V/m).
+    K_y : ndarray, shape (2,)
+        Yaw gains (V s/rad, V/rad).
+    domain : {"continuous", "discrete"}
+        ``L(s)`` on the continuous blocks, or ``L(z)`` on the sampled ones at
+        ``models.dt``.
+
+    Returns
+    -------
+    dict of str to Margins
+        ``"V_x"`` (balance) and ``"V_psi"`` (yaw).
     """
     out = {}
     for loop, K, (Ac, Bc, Ad, Bd) in (

@@ -88,10 +88,21 @@ class StockController(_Multipliers):
     mixing ``right = vx_cmd + tilt_cmd - xi_cmd``, ``left = vx_cmd + tilt_cmd + xi_cmd``.
     The integrators are updated after the command is formed, as in the program.
 
+    The program's remote multipliers are set with ``set_gain_multipliers(**m)`` (any of
+    ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2``, numbers or ``(N,)`` arrays; default 1).
+
     Parameters
     ----------
     gains : dict, optional
-        Any of :data:`STOCK_GAINS` to override (numbers or ``(N,)`` arrays at ``reset``).
+        Any of :data:`STOCK_GAINS` to override, by the program's names (``Kpvx`` V s/m,
+        ``Kivx`` V/m, ``Kpomega`` V s/rad, ``Kiomega`` V/rad, ``Kpxi`` V s/rad, ``Kixi``
+        V/rad; the program's signs), numbers or ``(N,)`` arrays (one per robot).
+
+    Raises
+    ------
+    GeerosInputError
+        An unknown gain name; at :meth:`reset`, a gain that is not finite or whose shape
+        is neither scalar nor ``(n,)``.
     """
 
     name = "stock"
@@ -108,6 +119,20 @@ class StockController(_Multipliers):
         self.reset(max(int(np.size(v)) for v in self.gains_in.values()))
 
     def reset(self, n: int) -> None:
+        """Start ``n`` robots: integrators to zero, gains broadcast to ``(n,)``.
+
+        Multipliers already set for ``n`` robots are kept; otherwise they return to 1.
+
+        Parameters
+        ----------
+        n : int
+            Number of robots of the batch.
+
+        Raises
+        ------
+        GeerosInputError
+            A gain that is not finite or not of shape ``()`` or ``(n,)``.
+        """
         self.n = n
         self.g = {k: _per_robot(v, n, k) for k, v in self.gains_in.items()}
         self._init_multipliers(n)
@@ -115,10 +140,33 @@ class StockController(_Multipliers):
         self.I_xi = np.zeros(n)
 
     def reset_robots(self, mask: np.ndarray) -> None:
+        """Restart some robots of the batch: their two integrators to zero.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots to restart.
+        """
         self.I_v[mask] = 0.0
         self.I_xi[mask] = 0.0
 
     def step(self, meas: Measurements, ref: References, dt: float | np.ndarray) -> np.ndarray:
+        """One control period: the command, then the integrators' update.
+
+        Parameters
+        ----------
+        meas : Measurements
+            The tick's measurements (``vx``, ``omega_est``, ``theta_est``, ``xi`` are used).
+        ref : References
+            Speed (m/s) and yaw-rate (rad/s, model sign) set-points.
+        dt : float or ndarray
+            Measured period ``dt2``, s, used by the integrators.
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+            Motor voltages ``[V_RD, V_RG]``, V (not limited here).
+        """
         g, m = self.g, self.mult
         vx, vxref = meas.vx, ref.vxref
         vx_cmd = g["Kpvx"] * m["Kp2"] * (0.0 * vxref - vx) + self.I_v
@@ -147,6 +195,11 @@ class StateFeedbackController(_Multipliers):
         Yaw gains (V s/rad, V/rad).
     name : str
         Controller name.
+
+    Raises
+    ------
+    GeerosInputError
+        Gains of the wrong shape or not finite.
     """
 
     def __init__(self, K_b: Any, K_y: Any, name: str = "state-feedback") -> None:
@@ -162,6 +215,20 @@ class StateFeedbackController(_Multipliers):
         self.reset(self.K_b_in.shape[0] if self.K_b_in.ndim == 2 else 1)
 
     def reset(self, n: int) -> None:
+        """Start ``n`` robots: integrators ``eta_v``, ``eta_xi`` to zero, gains to ``(n, .)``.
+
+        Multipliers already set for ``n`` robots are kept; otherwise they return to 1.
+
+        Parameters
+        ----------
+        n : int
+            Number of robots of the batch.
+
+        Raises
+        ------
+        GeerosInputError
+            Per-robot gains ``(N, 4)`` or ``(N, 2)`` given for another number of robots.
+        """
         for K in (self.K_b_in, self.K_y_in):
             if K.ndim == 2 and K.shape[0] != n:
                 raise GeerosInputError(f"gains given for {K.shape[0]} robots, batch has {n}")
@@ -173,10 +240,34 @@ class StateFeedbackController(_Multipliers):
         self.eta_xi = np.zeros(n)
 
     def reset_robots(self, mask: np.ndarray) -> None:
+        """Restart some robots of the batch: their two integrators to zero.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots to restart.
+        """
         self.eta_v[mask] = 0.0
         self.eta_xi[mask] = 0.0
 
     def step(self, meas: Measurements, ref: References, dt: float | np.ndarray) -> np.ndarray:
+        """One control period: the command, then the integrators' update.
+
+        Parameters
+        ----------
+        meas : Measurements
+            The tick's measurements (``theta_est``, ``vx``, ``omega_est``, ``xi`` are used).
+        ref : References
+            Speed (m/s) and yaw-rate (rad/s, model sign) set-points.
+        dt : float or ndarray
+            Measured period ``dt2``, s, used by the integrators.
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+            Motor voltages ``[V_RD, V_RG] = [V_x + V_psi, V_x - V_psi]``, V (not limited
+            here).
+        """
         K, Ky, m = self.K_b, self.K_y, self.mult
         V_x = -(K[:, 0] * meas.theta_est + K[:, 1] * m["Kp2"] * meas.vx
                 + K[:, 2] * meas.omega_est + K[:, 3] * m["Ki2"] * self.eta_v)  # fmt: skip
@@ -204,11 +295,21 @@ def make_controller(name: str, params: Any, control_dt: float = 0.01, **options:
     Parameters
     ----------
     name : {"stock", "lqr", "place"}
-        ``stock``: the program's law (options: ``gains``); ``lqr``: discrete LQR on the
-        linearised plant (options ``Q``, ``R``, passed to :func:`geeros.control.design.lqr`);
-        ``place``: pole placement (``poles_b``, ``poles_y``, to
-        :func:`geeros.control.design.place`). Designs use ``params`` (one ParameterSet,
-        the nominal robot) and the period ``control_dt`` (s).
+        ``stock``: the program's law (:class:`StockController`); ``lqr``: LQR on the
+        linearised plant (:func:`geeros.control.design.lqr`); ``place``: pole placement
+        (:func:`geeros.control.design.place`), both as a :class:`StateFeedbackController`.
+    params : ParameterSet
+        The nominal robot the ``lqr`` and ``place`` designs use (unused by ``stock``).
+    control_dt : float
+        Control period, s, passed to the designs as their ``dt``.
+    **options
+        ``stock``: ``gains``; ``lqr``: ``Q``, ``R``, ``method``; ``place``:
+        ``poles_b``, ``poles_y``, ``domain`` (the design functions' arguments except
+        ``params`` and ``dt``).
+
+    Returns
+    -------
+    StockController or StateFeedbackController
 
     Raises
     ------

@@ -224,6 +224,24 @@ def stock_design(params: ParameterSet, dt: float = 0.01) -> Design:
     """The robot's own gains (``Geeros.py`` v3.1) as a :class:`Design`, for comparison.
 
     The program runs at ``dt``, so the margins are those of the sampled loop.
+
+    Parameters
+    ----------
+    params : ParameterSet
+        Physical parameters of the linearisation the poles and margins are computed on.
+    dt : float
+        Control period, s, in ``(0, 0.1]`` (the program's 0.01 s).
+
+    Returns
+    -------
+    Design
+        ``kind = "stock"``, ``method = "discrete"``, gains :data:`STOCK_K_B`,
+        :data:`STOCK_K_Y`.
+
+    Raises
+    ------
+    GeerosInputError
+        If ``dt`` is out of range.
     """
     models = augmented_models(params, dt)
     return _make_design(

@@ -51,17 +51,66 @@ BRYSON_MAX: dict[str, float] = {
 
 
 def check_method(value: str, what: str) -> Method:
-    """``value`` if ``"discrete"`` or ``"continuous"``."""
+    """``value`` if ``"discrete"`` or ``"continuous"``.
+
+    Parameters
+    ----------
+    value : str
+        The method or domain given.
+    what : str
+        The argument's name, for the error message.
+
+    Returns
+    -------
+    Method
+
+    Raises
+    ------
+    GeerosInputError
+        Any other value.
+    """
     check.choice(value, what, ("discrete", "continuous"))
     return value  # type: ignore[return-value]
 
 
 def check_dt(dt: float) -> float:
-    """The control period, s, in ``(0, 0.1]``."""
+    """The control period, s, in ``(0, 0.1]``.
+
+    Parameters
+    ----------
+    dt : float
+        The period given, s.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    GeerosInputError
+        If ``dt`` is not a number or outside ``(0, 0.1]``.
+    """
     return check.number(dt, "dt", low=0.0, high=0.1, low_open=True, unit="s")
 
 
 def check_controllable(models: AugmentedModels, method: str) -> None:
+    """Refuse parameters for which a design block is not controllable.
+
+    The rank of the controllability matrix is tested with its columns normalised
+    (their scales differ by orders of magnitude).
+
+    Parameters
+    ----------
+    models : AugmentedModels
+        The augmented blocks.
+    method : {"discrete", "continuous"}
+        Test the sampled or the continuous blocks.
+
+    Raises
+    ------
+    GeerosInputError
+        Naming the block (balance or yaw) that is not controllable.
+    """
     if method == "discrete":
         blocks = (("balance", models.Ad_b, models.Bd_b), ("yaw", models.Ad_y, models.Bd_y))
     else:
@@ -89,6 +138,29 @@ def _as_complex_list(poles: Sequence[complex], what: str) -> np.ndarray:
 
 
 def check_poles(poles: Sequence[complex], n: int, what: str, domain: str) -> np.ndarray:
+    """Requested closed-loop poles, checked.
+
+    Parameters
+    ----------
+    poles : sequence of complex
+        The poles given (rad/s in s, dimensionless in z).
+    n : int
+        How many the block needs (4 balance, 2 yaw).
+    what : str
+        The block's name, for the error message.
+    domain : {"continuous", "discrete"}
+        Poles in s (real part < 0 required) or in z (``|z| < 1`` required).
+
+    Returns
+    -------
+    ndarray of complex, shape (n,)
+
+    Raises
+    ------
+    GeerosInputError
+        Poles that are not finite numbers, a wrong count, complex poles not in conjugate
+        pairs, or poles that are not stable in their domain.
+    """
     arr = _as_complex_list(poles, what)
     if arr.size != n:
         raise GeerosInputError(f"the {what} loop needs {n} poles, got {arr.size}")
@@ -109,6 +181,28 @@ def check_poles(poles: Sequence[complex], n: int, what: str, domain: str) -> np.
 
 
 def weights(Q: Any, R: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The LQR weight matrices, from mappings, diagonals or matrices (or the defaults).
+
+    Parameters
+    ----------
+    Q : mapping, array (6,) or (6, 6), or None
+        State weights on :data:`DESIGN_STATES`: a mapping by state name (the others keep
+        Bryson's default, :data:`BRYSON_MAX`), the diagonal, or the full matrix.
+    R : mapping, array (2,) or (2, 2), or None
+        Input weights on :data:`DESIGN_INPUTS`, 1/V^2, likewise.
+
+    Returns
+    -------
+    Q : ndarray, shape (6, 6)
+    R : ndarray, shape (2, 2)
+
+    Raises
+    ------
+    GeerosInputError
+        An unknown name, a wrong shape, a value that is not finite, a matrix that is not
+        symmetric, balance-yaw cross terms in ``Q``, an off-diagonal ``R``, ``Q`` not
+        positive semidefinite or ``R`` not positive definite.
+    """
     q_default = np.array([1.0 / BRYSON_MAX[s] ** 2 for s in DESIGN_STATES])
     r_default = np.array([1.0 / BRYSON_MAX[s] ** 2 for s in DESIGN_INPUTS])
     Qm = _weight_matrix(Q, q_default, DESIGN_STATES, "Q")
@@ -165,4 +259,15 @@ def _number(value: Any, what: str) -> float:
 
 
 def fmt_poles(arr: np.ndarray) -> str:
+    """Poles as text for messages, e.g. ``"-1+2j, -1-2j, -3"``.
+
+    Parameters
+    ----------
+    arr : ndarray of complex
+        The poles.
+
+    Returns
+    -------
+    str
+    """
     return ", ".join(f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}" for p in arr)

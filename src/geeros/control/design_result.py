@@ -83,7 +83,28 @@ class Design:
 
     def estimator_poles(self, tau: float = 1.0, imu_height: float | None = None) -> np.ndarray:
         """Sampled balance poles with the program's complementary filter and a real
-        accelerometer (see :func:`program_estimator_poles`)."""
+        accelerometer (see :func:`program_estimator_poles`).
+
+        A partial model (no encoder window, IMU filter or sensor timing): the loop as
+        the simulator runs it is :func:`geeros.sim.loop.digital_loop`.
+
+        Parameters
+        ----------
+        tau : float
+            The filter's time constant, s (the program's is 1 s).
+        imu_height : float, optional
+            IMU height above the axle, m; default the body height ``a``.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            Closed-loop poles in z, slowest first.
+
+        Raises
+        ------
+        GeerosInputError
+            If ``tau`` is not positive or ``imu_height`` is outside ``[0, 2]`` m.
+        """
         return program_estimator_poles(self.params, self.K_b, self.dt, tau, imu_height)
 
     @property

@@ -31,16 +31,53 @@ class Estimator(Protocol):
     name: str
 
     def reset(self, n: int, theta0: np.ndarray) -> None:
-        """Start ``n`` robots with tilt estimate ``theta0`` (rad)."""
+        """Start ``n`` robots with tilt estimate ``theta0`` (rad).
+
+        Parameters
+        ----------
+        n : int
+            Number of robots.
+        theta0 : ndarray, shape (n,) or scalar
+            Initial tilt estimate, rad.
+        """
         ...
 
     def reset_robots(self, mask: np.ndarray, theta0: np.ndarray) -> None:
-        """Restart the robots selected by ``mask`` with estimate ``theta0[mask]``."""
+        """Restart the robots selected by ``mask`` with estimate ``theta0[mask]``.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots to restart.
+        theta0 : ndarray, shape (N,)
+            Their new tilt estimate, rad (entries outside ``mask`` are not used).
+        """
         ...
 
     def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
                dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """One tick; ``V_x`` is the input applied over the previous period (V)."""
+        """One tick; ``V_x`` is the input applied over the previous period (V).
+
+        Parameters
+        ----------
+        thetames : ndarray, shape (N,)
+            Accelerometer tilt measurement, g, used as an angle (rad) as the program does.
+        gyro : ndarray, shape (N,)
+            Gyro tilt rate, rad/s.
+        vx : ndarray, shape (N,)
+            Encoders' longitudinal speed, m/s.
+        V_x : ndarray, shape (N,)
+            The balance voltage applied over the previous period, V.
+        dt2 : float or ndarray
+            Measured period, s.
+
+        Returns
+        -------
+        theta_est : ndarray, shape (N,)
+            Tilt estimate, rad.
+        omega_est : ndarray, shape (N,)
+            Tilt-rate estimate, rad/s.
+        """
         ...
 
 
@@ -51,6 +88,16 @@ class ComplementaryFilter:
     tau omega``: low-pass on the accelerometer, high-pass on the integrated gyro, DC gain 1
     from ``thetames``, time constant ``tau`` (1 s in the program). The measured period
     ``dt2`` is used, as the program does. ``omega_est`` is the gyro itself.
+
+    Parameters
+    ----------
+    tau : float
+        Time constant, s (> 0; default the program's 1 s).
+
+    Raises
+    ------
+    GeerosInputError
+        If ``tau`` is not finite and positive.
     """
 
     name = "complementary"
@@ -62,13 +109,53 @@ class ComplementaryFilter:
         self.theta = np.zeros(0)
 
     def reset(self, n: int, theta0: np.ndarray) -> None:
+        """Start ``n`` robots with tilt estimate ``theta0``.
+
+        Parameters
+        ----------
+        n : int
+            Number of robots.
+        theta0 : ndarray, shape (n,) or scalar
+            Initial tilt estimate, rad.
+        """
         self.theta = np.array(np.broadcast_to(theta0, (n,)), float)
 
     def reset_robots(self, mask: np.ndarray, theta0: np.ndarray) -> None:
+        """Restart the robots selected by ``mask`` with estimate ``theta0[mask]``.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots to restart.
+        theta0 : ndarray, shape (N,) or scalar
+            Their new tilt estimate, rad (entries outside ``mask`` are not used).
+        """
         self.theta = np.where(mask, theta0, self.theta)
 
     def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
                dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """One tick of the filter.
+
+        Parameters
+        ----------
+        thetames : ndarray, shape (N,)
+            Accelerometer tilt measurement, g, used as an angle (rad) as the program does.
+        gyro : ndarray, shape (N,)
+            Gyro tilt rate, rad/s.
+        vx : ndarray, shape (N,)
+            Encoders' speed, m/s (not used by this filter).
+        V_x : ndarray, shape (N,)
+            Balance voltage of the previous period, V (not used by this filter).
+        dt2 : float or ndarray
+            Measured period, s.
+
+        Returns
+        -------
+        theta_est : ndarray, shape (N,)
+            Tilt estimate, rad.
+        omega_est : ndarray, shape (N,)
+            The gyro itself, rad/s.
+        """
         tau = self.tau
         self.theta = (tau * dt2 * gyro + dt2 * thetames + tau * self.theta) / (dt2 + tau)
         return self.theta, gyro
@@ -84,6 +171,30 @@ def kalman_gain(
     ``P`` solves the discrete algebraic Riccati equation
     ``P = A P A' - A P C' (C P C' + Rn)^-1 C P A' + Qn`` and ``K = P C' (C P C' + Rn)^-1``,
     so that ``x_hat = x_prior + K (y - C x_prior)``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State transition matrix of the sampled model.
+    C : ndarray, shape (p, n)
+        Measurement matrix.
+    Qn : ndarray, shape (n, n)
+        Process noise covariance (symmetric, positive semidefinite).
+    Rn : ndarray, shape (p, p)
+        Measurement noise covariance (symmetric, positive definite).
+
+    Returns
+    -------
+    K : ndarray, shape (n, p)
+        Filter-form Kalman gain.
+    P : ndarray, shape (n, n)
+        Steady-state prior (predicted) error covariance.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError, ValueError
+        From :func:`scipy.linalg.solve_discrete_are` when the Riccati equation has no
+        stabilising solution (e.g. ``(A, C)`` not detectable).
     """
     P = scipy.linalg.solve_discrete_are(A.T, C.T, Qn, Rn)
     K = P @ C.T @ np.linalg.inv(C @ P @ C.T + Rn)
@@ -115,6 +226,11 @@ class KalmanFilter:
         Process noise as an input voltage error, V (default 0.3: PWM steps, model error).
     sigma_state : float
         Small extra process noise on every state (default 1e-4) to keep the design regular.
+
+    Raises
+    ------
+    GeerosInputError
+        A standard deviation that is not finite and positive.
     """
 
     name = "kalman"
@@ -163,6 +279,22 @@ class KalmanFilter:
         self.z = np.zeros((len(plist), 3))
 
     def reset(self, n: int, theta0: np.ndarray) -> None:
+        """Start ``n`` robots with tilt estimate ``theta0``, speed and tilt rate zero.
+
+        A filter designed for one robot serves any ``n``.
+
+        Parameters
+        ----------
+        n : int
+            Number of robots.
+        theta0 : ndarray, shape (n,) or scalar
+            Initial tilt estimate, rad.
+
+        Raises
+        ------
+        GeerosInputError
+            If the filter was designed for several robots and ``n`` differs.
+        """
         if n != self.A.shape[0] and self.A.shape[0] == 1:
             self.A, self.B, self.K = (np.repeat(m, n, axis=0) for m in (self.A, self.B, self.K))
         if n != self.A.shape[0]:
@@ -171,11 +303,42 @@ class KalmanFilter:
         self.z[:, 0] = theta0
 
     def reset_robots(self, mask: np.ndarray, theta0: np.ndarray) -> None:
+        """Restart the robots selected by ``mask``: tilt ``theta0[mask]``, the rest zero.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots to restart.
+        theta0 : ndarray, shape (N,) or scalar
+            Their new tilt estimate, rad (entries outside ``mask`` are not used).
+        """
         self.z[mask] = 0.0
         self.z[mask, 0] = np.broadcast_to(theta0, mask.shape)[mask]
 
     def update(self, thetames: np.ndarray, gyro: np.ndarray, vx: np.ndarray, V_x: np.ndarray,
                dt2: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """One tick: predict with ``V_x`` over the design period, correct with the readings.
+
+        Parameters
+        ----------
+        thetames : ndarray, shape (N,)
+            Accelerometer tilt measurement, g, taken as the tilt (rad).
+        gyro : ndarray, shape (N,)
+            Gyro tilt rate, rad/s.
+        vx : ndarray, shape (N,)
+            Encoders' speed, m/s, taken as ``v_m``.
+        V_x : ndarray, shape (N,)
+            Balance voltage applied over the previous period, V.
+        dt2 : float or ndarray
+            Measured period, s (not used: the filter is designed at ``dt``).
+
+        Returns
+        -------
+        theta_est : ndarray, shape (N,)
+            Tilt estimate, rad.
+        omega_est : ndarray, shape (N,)
+            Tilt-rate estimate, rad/s.
+        """
         prior = np.einsum("nij,nj->ni", self.A, self.z) + self.B * V_x[:, None]
         y = np.stack([thetames, vx, gyro], axis=1)  # in the state order theta, v_m, omega
         self.z = prior + np.einsum("nij,nj->ni", self.K, y - prior)
@@ -195,6 +358,23 @@ ESTIMATORS = ("complementary", "kalman")
 
 def make_estimator(name: str, params: Any, dt: float, **options: Any) -> Estimator:
     """An estimator by name: ``"complementary"`` (default, ``tau``) or ``"kalman"``.
+
+    Parameters
+    ----------
+    name : {"complementary", "kalman"}
+        :class:`ComplementaryFilter` (the program's) or :class:`KalmanFilter`.
+    params : ParameterSet or sequence of ParameterSet
+        Design model of the Kalman filter (one per robot or one for all); unused by the
+        complementary filter.
+    dt : float
+        Design period of the Kalman filter, s; unused by the complementary filter.
+    **options
+        ``complementary``: ``tau``; ``kalman``: ``sigma_theta``, ``sigma_gyro``,
+        ``sigma_vx``, ``sigma_V``, ``sigma_state`` (see the classes).
+
+    Returns
+    -------
+    Estimator
 
     Raises
     ------

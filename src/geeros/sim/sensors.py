@@ -146,6 +146,13 @@ class SensorConfig:
         Register refresh rate, Hz (200: 1 kHz / (1 + SMPLRT_DIV = 4)).
     astar_phase : bool
         Encoder counts taken on the A-Star's own clock, a per-robot lag within the period.
+
+    Raises
+    ------
+    GeerosInputError
+        A count, window, density, standard deviation, full scale, bandwidth, IMU height
+        or register rate out of range, a known bias above 100 deg/s or offset above 0.5 g,
+        or a ``window`` that is not an integer.
     """
 
     ideal: bool = False
@@ -202,7 +209,25 @@ class SensorConfig:
             raise GeerosInputError(f"sensors.window = {self.window!r} must be an integer")
 
     def with_switches(self, **switches: bool) -> SensorConfig:
-        """A copy with some effects switched (e.g. ``noise=False`` for all noise)."""
+        """A copy with some effects switched (e.g. ``noise=False`` for all noise).
+
+        Parameters
+        ----------
+        **switches : bool
+            Field names of this class with their new values (any field, not only the
+            switches); ``noise`` stands for ``accel_noise``, ``gyro_noise``, ``gyro_bias``
+            and ``accel_offset`` together (a field also named explicitly wins).
+
+        Returns
+        -------
+        SensorConfig
+            The copy, validated again.
+
+        Raises
+        ------
+        TypeError
+            An unknown field name.
+        """
         if "noise" in switches:
             flag = switches.pop("noise")
             switches = {"accel_noise": flag, "gyro_noise": flag, "gyro_bias": flag,
@@ -218,7 +243,27 @@ _SWITCHES = ("encoder_quantisation", "speed_window", "encoder_relative", "accel_
 
 @dataclass
 class SensorReading:
-    """Measurements at one tick, each ``(N,)``, in model conventions (see base.Measurements)."""
+    """Measurements at one tick, each ``(N,)``, in model conventions (see base.Measurements).
+
+    Attributes
+    ----------
+    thetames : ndarray
+        Accelerometer tilt measurement, ``-accel_y`` in g (``theta`` itself, rad, for
+        ideal sensors).
+    gyro : ndarray
+        Gyro tilt rate, rad/s (bias and noise included).
+    omega_RD, omega_RG : ndarray
+        Right and left wheel speeds from the encoders, rad/s (> 0 rolling forward).
+    vx : ndarray
+        Longitudinal speed from the wheel speeds, m/s.
+    xi : ndarray
+        Yaw rate from the wheel speeds, rad/s (> 0 turning left).
+    theta_m, psi : ndarray
+        Mean wheel angle and yaw from the encoder counts, rad.
+
+    ``vx``, ``xi`` and ``psi`` use the program's ``R`` and ``W``
+    (:class:`geeros.control.program.ProgramConstants`), the plant's for ideal sensors.
+    """
 
     thetames: np.ndarray
     gyro: np.ndarray
@@ -238,6 +283,26 @@ class NoiseSource:
     ``(NOISE_BLOCK, NOISE_CHANNELS)`` standard normals; robot ``i``'s numbers therefore do
     not depend on the batch size. ``robot_ids`` lets a batch reproduce given robots of a
     larger run (robot ``i`` of seed ``s`` is child ``i`` of the seed sequence).
+
+    Parameters
+    ----------
+    seed : int
+        The seed of the run's :class:`numpy.random.SeedSequence`.
+    n : int
+        Number of robots.
+    robot_ids : array_like of int, shape (n,), optional
+        The robots' indices in the run (default ``0 .. n-1``).
+
+    Attributes
+    ----------
+    bias : ndarray, shape (n, 4)
+        The per-robot constants as standard normals: accelerometer offset, gyro bias,
+        IMU register phase, A-Star clock phase.
+
+    Raises
+    ------
+    GeerosInputError
+        If ``robot_ids`` does not have shape ``(n,)``.
     """
 
     def __init__(self, seed: int, n: int, robot_ids: np.ndarray | None = None) -> None:
@@ -255,7 +320,14 @@ class NoiseSource:
         self._k = 0
 
     def next(self) -> np.ndarray:
-        """The next tick's standard normals, ``(N, NOISE_CHANNELS)``."""
+        """The next tick's standard normals, ``(N, NOISE_CHANNELS)``.
+
+        Returns
+        -------
+        ndarray, shape (N, NOISE_CHANNELS)
+            Accelerometer, gyro and timing channels; a new block of :data:`NOISE_BLOCK`
+            ticks is drawn from each robot's generator when the current one is used up.
+        """
         if self._k >= self._block.shape[1]:
             self._block = (
                 np.stack([g.standard_normal((NOISE_BLOCK, NOISE_CHANNELS)) for g in self._rngs])
@@ -269,7 +341,18 @@ class NoiseSource:
 
     @staticmethod
     def uniform(z: np.ndarray) -> np.ndarray:
-        """Map standard normals to uniforms on (0, 1) (the normal CDF)."""
+        """Map standard normals to uniforms on (0, 1) (the normal CDF).
+
+        Parameters
+        ----------
+        z : ndarray
+            Standard normal draws.
+
+        Returns
+        -------
+        ndarray
+            ``Phi(z)``, same shape.
+        """
         return ndtr(z)
 
 
@@ -280,6 +363,26 @@ class Sensors:
     (default :class:`geeros.control.program.ProgramConstants`); ``physics_dt`` the step at
     which :meth:`substep` is called between ticks (the IMU's internal rate, the A-Star's
     sampling instants).
+
+    Parameters
+    ----------
+    config : SensorConfig
+        The effects modelled.
+    p : ndarray, shape (N, n_params) or (n_params,)
+        Physical parameters in :data:`geeros.params.PARAMETER_NAMES` order (``R``, ``W``,
+        ``a`` and ``g`` are used), one row per robot or one for all.
+    n : int
+        Number of robots.
+    control_dt : float
+        Nominal control period, s (the speed window and the noise bandwidth use it).
+    noise : NoiseSource
+        The robots' random streams (offsets, biases, phases, white noise).
+    program : ProgramConstants, optional
+        The program's constants that turn counts into speeds (default
+        :class:`geeros.control.program.ProgramConstants`).
+    physics_dt : float
+        Physics step, s, at which :meth:`substep` is called (default 0.001: the IMU's
+        1 kHz internal rate).
     """
 
     def __init__(self, config: SensorConfig, p: np.ndarray, n: int, control_dt: float,
@@ -338,7 +441,14 @@ class Sensors:
         self._astar: np.ndarray | None = None
 
     def set_params(self, p: np.ndarray) -> None:
-        """Use (possibly changed) physical parameters ``(N, 17)`` or ``(17,)``."""
+        """Use (possibly changed) physical parameters, one row per robot or one for all.
+
+        Parameters
+        ----------
+        p : ndarray, shape (N, n_params) or (n_params,)
+            Values in :data:`geeros.params.PARAMETER_NAMES` order; ``R``, ``W``, ``g`` and
+            (when ``h_imu`` is ``None``) ``a`` are taken from it.
+        """
         p2 = np.broadcast_to(np.asarray(p, float).reshape(-1, len(PARAMETER_NAMES)),
                              (self.n, len(PARAMETER_NAMES)))  # fmt: skip
         self.R, self.W, self.g = p2[:, _I_R].copy(), p2[:, _I_W].copy(), p2[:, _G_INDEX].copy()
@@ -371,7 +481,17 @@ class Sensors:
     def hold_still(self, mask: np.ndarray, x: np.ndarray) -> None:
         """The robots of ``mask`` were put in pose ``x`` and held still a moment (the
         twin's lift): filters and registers settle on the static reading, the encoder
-        window and the A-Star's sample on the counts of the pose."""
+        window and the A-Star's sample on the counts of the pose.
+
+        Does nothing for ideal sensors or before the sensors first sampled the plant.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots that were placed.
+        x : ndarray, shape (N, n_x)
+            Their new states (rows outside ``mask`` are not used).
+        """
         if self.config.ideal or self._filt is None:
             return
         m = np.asarray(mask, bool)
@@ -393,7 +513,18 @@ class Sensors:
         """A body hitting the ground (``mask``, tilt ``theta`` at the ground): the shock,
         many g for a few ms, saturates the accelerometer on the side of the fall; the
         low-pass filter (and the registers) then hold that full scale and relax to the
-        lying reading (a face-down body reads +1 g, on its back -1 g)."""
+        lying reading (a face-down body reads +1 g, on its back -1 g).
+
+        Does nothing for ideal sensors or before the sensors first sampled the plant.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (N,)
+            The robots that hit the ground at this instant.
+        theta : ndarray, shape (N,)
+            Their tilt at the ground, rad (> 0: fallen forward, the accelerometer's
+            filter set to ``+accel_range_g``; otherwise ``-accel_range_g``).
+        """
         c = self.config
         if c.ideal or self._filt is None:
             return
@@ -412,8 +543,19 @@ class Sensors:
         """The plant at the end of physics step ``j`` (1..nsub) of the period, global step
         ``g``: the IMU's 1 kHz filter and its 200 Hz latch, the A-Star's sample.
 
-        ``imu`` is the ideal IMU at that instant (``None`` when not needed: no
-        contamination, then ``sin(theta)`` and ``omega``).
+        Parameters
+        ----------
+        j : int
+            Physics step within the control period, 1 to ``nsub`` (``nsub``: at the tick).
+        g : int
+            Global physics step count (the registers latch when ``g`` modulo their period
+            equals the robot's phase).
+        x : ndarray, shape (N, n_x)
+            The plant's states at that instant.
+        imu : ndarray, shape (N, 5), or None
+            The ideal IMU at that instant (:meth:`geeros.model.numeric.GeerosModel.imu`);
+            ``None`` when not needed (no contamination: then ``sin(theta)`` and
+            ``omega``).
         """
         c = self.config
         self._start(x)
@@ -457,7 +599,19 @@ class Sensors:
             self._astar = np.where(take[:, None], self._counts(x), self._astar)
 
     def wheel_angles(self, x: np.ndarray) -> np.ndarray:
-        """Angles the encoders see, ``(N, 2)`` as ``[RD, RG]``, rad (> 0 rolling forward)."""
+        """Angles the encoders see, ``(N, 2)`` as ``[RD, RG]``, rad (> 0 rolling forward).
+
+        Parameters
+        ----------
+        x : ndarray, shape (N, n_x)
+            Plant states.
+
+        Returns
+        -------
+        ndarray, shape (N, 2)
+            ``theta_m +- (W / 2R) psi`` (right wheel ``+``), minus the tilt ``theta`` when
+            the encoders sit on the motors (``encoder_relative``).
+        """
         half = self.W / (2.0 * self.R) * x[:, IX.psi]  # right wheel at -W/2 turns more for psi > 0
         rel = x[:, IX.theta] if self.config.encoder_relative else 0.0
         return np.stack([x[:, IX.theta_m] + half - rel, x[:, IX.theta_m] - half - rel], axis=1)
@@ -484,7 +638,19 @@ class Sensors:
 
     def static_thetames(self, x: np.ndarray) -> np.ndarray:
         """What the program reads of the body held still at ``x``: the filter's steady
-        state on the static reading, through the registers (``start="immediate"``)."""
+        state on the static reading, through the registers (``start="immediate"``).
+
+        Parameters
+        ----------
+        x : ndarray, shape (N, n_x)
+            Plant states, the body at rest.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            The accelerometer reading, g, offset, quantisation and rounding included
+            (``theta`` itself, rad, for ideal sensors); no noise is drawn.
+        """
         if self.config.ideal:
             return x[:, IX.theta].copy()
         return self._registers(self._static_acc(x), x[:, IX.omega] + self._bias)[0]
@@ -492,8 +658,20 @@ class Sensors:
     def measure(self, x: np.ndarray, imu: np.ndarray) -> SensorReading:
         """Readings for states ``x`` ``(N, n_x)`` and ideal IMU outputs ``imu`` ``(N, 5)``.
 
-        ``imu`` is :meth:`GeerosModel.imu` at the sensor height (specific force and rates);
-        one call advances the noise stream, the filters and the encoder window by a tick.
+        One call advances the noise stream, the filters and the encoder window by a tick.
+
+        Parameters
+        ----------
+        x : ndarray, shape (N, n_x)
+            Plant states at the tick.
+        imu : ndarray, shape (N, 5)
+            :meth:`geeros.model.numeric.GeerosModel.imu` at the sensor height (specific
+            force, m/s^2, and rates, rad/s); used when the IMU is not timed at the
+            physics rate (:meth:`substep` feeds it otherwise).
+
+        Returns
+        -------
+        SensorReading
         """
         c = self.config
         z = self.noise.next()
