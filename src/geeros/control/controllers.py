@@ -101,8 +101,8 @@ class StockController(_Multipliers):
     Raises
     ------
     GeerosInputError
-        An unknown gain name; at :meth:`reset`, a gain that is not finite or whose shape
-        is neither scalar nor ``(n,)``.
+        An unknown gain name, or a gain that is not finite; per-robot gains of another
+        length than the batch, at :meth:`reset`.
     """
 
     name = "stock"
