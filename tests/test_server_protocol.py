@@ -102,14 +102,11 @@ def test_numeric_strings_are_read_like_the_programs_float() -> None:
         '{"xiref": -Infinity}',
         '{"vref": 1e400}',  # overflows to inf
         '{"vref": true}',
-        '{"vref": null}',
         '{"vref": [20]}',
         '{"vref": {"value": 20}}',
         "[1, 2]",
         '"vref"',
         "20",
-        '{"foo": 1}',  # no known key
-        "{}",
         '{"vref": 5000}',  # beyond the sanity range
         '{"Kp2ref": -1}',
         '{"Kp2ref": 1000}',
@@ -120,6 +117,20 @@ def test_numeric_strings_are_read_like_the_programs_float() -> None:
 def test_malformed_robot_messages_are_refused(text: str) -> None:
     with pytest.raises(protocol.RobotMessageError):
         protocol.parse_robot_command(text)
+
+
+@pytest.mark.parametrize("text", ['{"vref": null}', '{"foo": 1}', "{}", '{"_crc": 0}'])
+def test_null_unknown_and_empty_messages_are_valid_and_set_nothing(text: str) -> None:
+    # lab-programs.md 2.4: null keys are skipped, unknown keys ignored; such a message
+    # still restarts the timeout (the twin's "ws" command, tests/test_programs.py).
+    cmd = protocol.parse_robot_command(text)
+    assert cmd.vxref_mps is None and cmd.xiref_radps is None and not cmd.gains
+
+
+def test_null_key_is_skipped_and_the_others_apply() -> None:
+    # MyViz sends null for a variable no widget has set yet; its first message counts.
+    cmd = protocol.parse_robot_command('{"vref": 20, "xiref": null, "_crc": 0}')
+    assert cmd.vxref_mps == pytest.approx(0.2) and cmd.xiref_radps is None
 
 
 def test_oversized_robot_message_is_refused() -> None:
@@ -197,7 +208,8 @@ def test_server_builders_pass_the_validator_and_it_refuses_deviations() -> None:
     state_fields = {name: 0.0 for name in schema.STATE_NUMBER_FIELDS}
     state_fields.update({name: False for name in schema.STATE_BOOL_FIELDS})
     state_fields.update(missed=0, ticks=10, controller="stock", preset="document",
-                        gains=dict.fromkeys(schema.GAIN_NAMES, 1.0))  # fmt: skip
+                        gains=dict.fromkeys(schema.GAIN_NAMES, 1.0), program="geeros",
+                        values={"Temps": 1.0})  # fmt: skip
     good = [
         schema.hello("0.1.0", ["stock"], ["document"], [], "stock", "document"),
         schema.state(state_fields),
@@ -215,6 +227,10 @@ def test_server_builders_pass_the_validator_and_it_refuses_deviations() -> None:
         {**good[1], "gains": {"Kp2": 1.0}},
         {**good[5], "name": "explode"},
         {**good[0], "server": "other"},
+        {**good[0], "geometry": {"W": 0.14}},
+        {**good[0], "yaw_sign": 2},
+        {**good[1], "program": "dance"},
+        {**good[1], "values": {"Consigne": 1.0}},  # not a key of Geeros.py
         {**good[2], "v": 2},
     ]
     for msg in bad:

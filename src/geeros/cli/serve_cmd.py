@@ -24,13 +24,26 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help=tr("run the live digital twin (robot protocol + cockpit)",
                 "lancer le jumeau numérique en temps réel (protocole du robot + cockpit)"),
         description=tr(
-            "Run the simulated robot in real time behind the real robot's WebSocket protocol "
-            "(ws://HOST:PORT/ws, for dashboards and scripts) and serve the browser cockpit "
+            "Run the simulated robot in real time behind the real robot's WebSocket protocol\n"
+            "(ws://HOST:PORT/ws, for dashboards and scripts) and serve the browser cockpit\n"
             "(http://HOST:PORT/). Stop with Ctrl-C.",
-            "Fait tourner le robot simulé en temps réel derrière le protocole WebSocket du "
-            "vrai robot (ws://HOTE:PORT/ws, pour les tableaux de bord et les scripts) et sert "
+            "Fait tourner le robot simulé en temps réel derrière le protocole WebSocket du\n"
+            "vrai robot (ws://HOTE:PORT/ws, pour les tableaux de bord et les scripts) et sert\n"
             "le cockpit web (http://HOTE:PORT/). Arrêt par Ctrl-C.",
         ),
+    )  # fmt: skip
+    from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS
+
+    lines = "\n".join(f"  {name:8} {prog.maker}: {tr(prog.summary_en, prog.summary_fr)}"
+                       for name, prog in PROGRAMS.items())  # fmt: skip
+    p.epilog = tr("programs (--program):", "programmes (--program) :") + "\n" + lines
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.add_argument(
+        "--program",
+        default=DEFAULT_PROGRAM,
+        metavar="NAME",
+        help=tr(f"the robot's program to run, listed below (default: {DEFAULT_PROGRAM})",
+                f"programme du robot à lancer, liste ci-dessous (défaut : {DEFAULT_PROGRAM})"),
     )  # fmt: skip
     p.add_argument(
         "--scenario",
@@ -115,6 +128,17 @@ def run(args: argparse.Namespace) -> int:
         raise GeerosInputError(tr(f"--port {args.port} must be in 0-65535",
                                   f"--port {args.port} doit être entre 0 et 65535"))  # fmt: skip
     cat = catalogue()
+    if args.program not in cat.programs:
+        from geeros.robot_programs import PROGRAMS
+
+        listing = "\n".join(
+            f"  {n:8} {PROGRAMS[n].maker}: {tr(PROGRAMS[n].summary_en, PROGRAMS[n].summary_fr)}"
+            for n in cat.programs
+        )
+        raise GeerosInputError(
+            tr(f"unknown program {args.program!r}; programs:\n{listing}",
+               f"programme inconnu {args.program!r} ; programmes :\n{listing}")
+        )  # fmt: skip
     if args.controller is not None and args.controller not in cat.controllers:
         raise GeerosInputError(tr(
             f"unknown controller {args.controller!r}; controllers: {', '.join(cat.controllers)}",
@@ -140,7 +164,8 @@ def run(args: argparse.Namespace) -> int:
         params_file = str(args.params)
     settings = TwinSettings(controller=args.controller,
                             preset=None if params_file else args.preset, scenario=scenario,
-                            equations=args.equations, params_file=params_file)  # fmt: skip
+                            equations=args.equations, params_file=params_file,
+                            program=args.program)  # fmt: skip
     twin = Twin(cat.factory, settings, record_dir=args.record_dir)  # a bad scenario raises here
     server = TwinServer(twin, cat.controllers, cat.presets, cat.scenarios,
                         host=args.host, port=args.port,

@@ -31,6 +31,7 @@ from aiohttp import WSMsgType, web
 from geeros import __version__, robot
 from geeros.errors import GeerosInputError
 from geeros.i18n import tr
+from geeros.robot_programs import PROGRAMS, foreign_keys, unknown_keys
 from geeros.server import DEFAULT_HOST, DEFAULT_PORT, protocol, schema
 from geeros.server.twin import Frame, Twin, TwinError, load_recording
 
@@ -58,6 +59,8 @@ class _Client:
         self._log_window = 0.0
         self._log_count = 0
         self._log_suppressed = 0
+        #: Keys already logged on this connection (unknown, or another program's).
+        self.logged_keys: set[str] = set()
         self.task = asyncio.create_task(self._pump(), name=f"send-{name}")
 
     def offer(self, text: str) -> None:
@@ -137,7 +140,8 @@ class Hub:
 
     def _publish(self, frame: Frame, robot: bool, state: bool) -> None:
         if robot and self.robot_clients and self.socket_ok:
-            text = json.dumps(protocol.robot_message(frame.tick), ensure_ascii=False)
+            # The running program's own message (its keys and decimals), made by the twin.
+            text = json.dumps(dict(frame.ws), ensure_ascii=False)
             for client in self.robot_clients:
                 client.offer(text)
             self.robot_messages_sent += 1
@@ -153,11 +157,20 @@ class Hub:
     def hello(self) -> dict[str, Any]:
         f = self.twin.frame
         return schema.hello(__version__, self.controllers, self.presets, sorted(self.scenarios),
-                            f.controller, f.preset)  # fmt: skip
+                            f.controller, f.preset, program=f.program,
+                            geometry=f.geometry)  # fmt: skip
 
 
 def _num(tick: Mapping[str, Any], name: str) -> float:
     value = float(tick.get(name, 0.0))
+    return value if math.isfinite(value) else 0.0
+
+
+def _finite_or_zero(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        return 0.0
     return value if math.isfinite(value) else 0.0
 
 
@@ -173,7 +186,8 @@ def state_message(frame: Frame) -> dict[str, Any]:
         running=frame.running, fallen=frame.fallen, paused=frame.paused,
         replaying=frame.replaying, recording=frame.recording, missed=frame.missed,
         ticks=frame.ticks, gains=dict(frame.gains), controller=frame.controller,
-        preset=frame.preset,
+        preset=frame.preset, program=frame.program,
+        values={k: _finite_or_zero(v) for k, v in frame.ws.items()},
     )  # fmt: skip
     return schema.state(fields)
 
@@ -208,23 +222,31 @@ async def _robot_ws(request: web.Request) -> web.WebSocketResponse:
 
 def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
     try:
-        cmd = protocol.parse_robot_command(data)
+        message = protocol.decode_message(data)
     except protocol.RobotMessageError as exc:
-        client.warn(str(exc))
+        client.warn(str(exc))  # not JSON: the program's timeout is not restarted
         return
-    twin = hub.twin
-    vx, xi = cmd.vxref_mps, cmd.xiref_radps
-    if not hub.socket_ok:
-        # on_message(): "if not socketOK: x1 = 0; x2 = 0" (the timeout restarts all the same)
-        vx, xi = (None if vx is None else 0.0), (None if xi is None else 0.0)
-    # Fire and forget: the robot's protocol has no answers.
-    twin.submit("drive", vxref_mps=vx, xiref_radps=xi)
-    if cmd.gains:
-        twin.submit("gains", **cmd.gains)
-    if cmd.servo_deg is not None:
-        twin.submit("servo", deg=cmd.servo_deg)
-    if cmd.ignored_keys:
-        client.warn(f"unknown key(s) {', '.join(cmd.ignored_keys)} ignored")
+    program = hub.twin.frame.program
+    for kind, keys in (
+        ("unknown", unknown_keys(message)),
+        (f"another program's (not {program})", foreign_keys(program, message)),
+    ):
+        new = [str(k)[:40] for k in keys if str(k)[:40] not in client.logged_keys]
+        for key in new:  # one line per key and connection; MyViz resends every 100 ms
+            client.logged_keys.add(key)
+            log.warning("%s: %s key %r ignored", client.name, kind, key)
+    # Fire and forget: the robot's protocol has no answers. The program reads the keys in
+    # the twin's thread; a value it refuses is logged here.
+    fut = hub.twin.submit("ws", message=message, zero_setpoints=not hub.socket_ok)
+    loop = hub.loop
+    if loop is not None:
+
+        def done(f: Any) -> None:  # in the twin's thread: hand over refusals only
+            exc = f.exception()
+            if exc is not None:
+                loop.call_soon_threadsafe(client.warn, str(exc))
+
+        fut.add_done_callback(done)
 
 
 async def _twin_ws(request: web.Request) -> web.WebSocketResponse:
@@ -274,8 +296,12 @@ async def _dispatch(hub: Hub, cmd: schema.ClientCommand) -> dict[str, Any] | Non
         # The cockpit drives in cm/s and deg/s, model sign (> 0 turning left).
         fut = twin.submit("drive", vxref_mps=robot.speed_from_dashboard(a["vref"]),
                           xiref_radps=math.radians(a["xiref"]))  # fmt: skip
-    elif cmd.type in ("controller", "preset", "scenario"):
-        return await _switch(hub, cmd.type, a["name"])
+    elif cmd.type in ("controller", "preset", "scenario", "program"):
+        detail = await _switch(hub, cmd.type, a["name"])
+        hub._broadcast_twin(hub.hello())  # the program, geometry may have changed
+        return detail
+    elif cmd.type == "ws":
+        fut = twin.submit("ws", message=a["values"])
     elif cmd.type == "replay":
         path = _recording_path(twin.record_dir, a["path"])
         recording = await loop.run_in_executor(None, load_recording, path)
@@ -303,6 +329,10 @@ async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
                 f"unknown controller {name!r}; controllers: {', '.join(hub.controllers)}"
             )
         settings = twin.with_settings(controller=name)
+    elif what == "program":
+        if name not in PROGRAMS:
+            raise TwinError(f"unknown program {name!r}; programs: {', '.join(PROGRAMS)}")
+        settings = twin.with_settings(program=name)
     elif what == "preset":
         if name not in hub.presets:
             raise TwinError(f"unknown preset {name!r}; presets: {', '.join(hub.presets)}")

@@ -14,16 +14,19 @@ Decisions where the reference leaves room (documented in ``docs/protocol.md``):
 
 * Speeds are sent with 2 decimals (m/s and deg/s).
 * A value may be a JSON number or a string holding a plain decimal number (``"20"``,
-  ``"-1.5e1"``), because the program converts with Python's ``float()``. Booleans,
-  ``null``, arrays, objects, other strings and non-finite values make the whole message
-  invalid: nothing of it is applied (the program would have applied it partly, then
-  raised).
+  ``"-1.5e1"``), because the program converts with Python's ``float()``. ``null`` is
+  absent (the program skips null keys; MyViz sends null for a variable no widget has set
+  yet). Booleans, arrays, objects, other strings and non-finite values make the whole
+  message invalid: nothing of it is applied (the program would have applied it partly,
+  then raised).
 * ``vref`` (cm/s) and ``xiref`` (deg/s) outside a sanity range (+-1000 cm/s,
   +-3600 deg/s) are refused; inside, they are clipped to the maker's API limits,
   +-50 cm/s and +-360 deg/s. ``servoref`` is clipped to 20-70 deg. Gain multipliers must
   lie in [0, 100].
-* Unknown keys are ignored (the program ignores them); a message with no known key is
-  refused.
+* Unknown keys are ignored (the program ignores them), MyViz's ``_crc`` silently; the
+  server logs any other unknown key, and a key of another lab program, once per
+  connection. Any valid JSON object restarts the 2 s timeout, even one with no known key
+  (the program restarts it before reading the keys).
 
 >>> cmd = parse_robot_command('{"vref": 20, "xiref": "-30"}')
 >>> round(cmd.vxref_mps, 3), round(cmd.xiref_radps, 4)
@@ -39,6 +42,7 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from geeros import robot
 from geeros.errors import GeerosInputError
@@ -195,8 +199,8 @@ def parse_robot_command(text: str | bytes) -> RobotCommand:
     Raises
     ------
     RobotMessageError
-        Oversized, not JSON, not an object, no known key, a wrongly typed, non-finite
-        or out-of-range value. Nothing of the message is then applied.
+        Oversized, not JSON, not an object, a wrongly typed, non-finite or
+        out-of-range value. Nothing of the message is then applied.
 
     Examples
     --------
@@ -206,6 +210,18 @@ def parse_robot_command(text: str | bytes) -> RobotCommand:
     Traceback (most recent call last):
     ...
     geeros.server.protocol.RobotMessageError: non-finite number NaN in the message
+    """
+    return robot_command(decode_message(text))
+
+
+def decode_message(text: str | bytes) -> dict[str, Any]:
+    """One ``/ws`` text frame as a JSON object (any program's), without reading its keys.
+
+    Raises
+    ------
+    RobotMessageError
+        Oversized, not JSON (non-finite constants included), or not an object: the
+        program's ``json.loads`` raises before its timeout restart.
     """
     if len(text) > MAX_MESSAGE_BYTES:
         raise RobotMessageError(f"message of {len(text)} bytes exceeds {MAX_MESSAGE_BYTES}")
@@ -217,26 +233,38 @@ def parse_robot_command(text: str | bytes) -> RobotCommand:
         raise RobotMessageError(f"message is not valid JSON: {exc}") from None
     if not isinstance(data, dict):
         raise RobotMessageError(f"message must be a JSON object, got a {type(data).__name__}")
-    known = [k for k in COMMAND_KEYS if k in data]
-    ignored = tuple(sorted(str(k)[:40] for k in data if k not in COMMAND_KEYS))
-    if not known:
-        raise RobotMessageError(
-            f"message has none of the keys {', '.join(COMMAND_KEYS)}"
-            + (f" (unknown: {', '.join(ignored)})" if ignored else "")
-        )
+    return data
+
+
+def robot_command(data: Mapping[str, Any]) -> RobotCommand:
+    """The balancing program's reading of one decoded message (``null`` is absent).
+
+    Raises
+    ------
+    RobotMessageError
+        A wrongly typed, non-finite or out-of-range value: nothing is applied.
+
+    Examples
+    --------
+    >>> robot_command({"vref": None, "xiref": "10", "_crc": 0}).vxref_mps is None
+    True
+    """
+    present = {k: v for k, v in data.items() if v is not None}
+    ignored = tuple(sorted(str(k)[:40] for k in present if k not in COMMAND_KEYS))
     vxref = xiref = servo = None
     gains: dict[str, float] = {}
-    if "vref" in data:
-        v = _within("vref", _number("vref", data["vref"]), -VREF_SANITY_CMPS, VREF_SANITY_CMPS)
+    if "vref" in present:
+        v = _within("vref", _number("vref", present["vref"]), -VREF_SANITY_CMPS,
+                    VREF_SANITY_CMPS)  # fmt: skip
         vxref = robot.speed_from_dashboard(_clip(v, -VREF_LIMIT_CMPS, VREF_LIMIT_CMPS))
-    if "xiref" in data:
-        x = _number("xiref", data["xiref"])
+    if "xiref" in present:
+        x = _number("xiref", present["xiref"])
         x = _within("xiref", x, -XIREF_SANITY_DEGPS, XIREF_SANITY_DEGPS)
         # The program's yaw sign is the opposite of the model's.
         xiref = robot.yaw_rate_from_dashboard(_clip(x, -XIREF_LIMIT_DEGPS, XIREF_LIMIT_DEGPS))
-    if "servoref" in data:
-        servo = _clip(_number("servoref", data["servoref"]), *SERVO_RANGE_DEG)
+    if "servoref" in present:
+        servo = _clip(_number("servoref", present["servoref"]), *SERVO_RANGE_DEG)
     for key, name in GAIN_KEYS.items():
-        if key in data:
-            gains[name] = _within(key, _number(key, data[key]), *GAIN_RANGE)
+        if key in present:
+            gains[name] = _within(key, _number(key, present[key]), *GAIN_RANGE)
     return RobotCommand(vxref, xiref, servo, gains, ignored)

@@ -30,6 +30,7 @@ from typing import Any
 from geeros import robot
 from geeros import validation as check
 from geeros.errors import GeerosInputError
+from geeros.robot_programs import ALL_ACCEPTED_KEYS, DEFAULT_PROGRAM, PROGRAMS
 
 VERSION = 1
 
@@ -170,6 +171,18 @@ def _named(obj: Mapping[str, Any]) -> dict[str, Any]:
     return {"name": _str(obj, "name")}
 
 
+def _ws_values(obj: Mapping[str, Any]) -> dict[str, Any]:
+    # The cockpit's program controls: the program's own /ws keys with numbers.
+    _only(obj, ("values",))
+    values = obj.get("values")
+    if not isinstance(values, dict) or not values:
+        raise SchemaError(f"field 'values' must be a non-empty object, got {_describe(values)}")
+    unknown = sorted(k for k in values if k not in ALL_ACCEPTED_KEYS)
+    if unknown:
+        raise SchemaError(f"unknown program key(s) {', '.join(map(repr, unknown))}")
+    return {"values": {k: _finite(values, k) for k in values}}
+
+
 def _record(obj: Mapping[str, Any]) -> dict[str, Any]:
     _only(obj, ("action",))
     return {"action": _str(obj, "action", ("start", "stop"))}
@@ -190,6 +203,8 @@ CLIENT_TYPES: dict[str, Callable[[Mapping[str, Any]], dict[str, Any]]] = {
     "controller": _named,
     "preset": _named,
     "scenario": _named,
+    "program": _named,
+    "ws": _ws_values,
     "record": _record,
     "replay": _replay,
 }
@@ -249,12 +264,22 @@ def hello(
     scenarios: list[str],
     controller: str,
     preset: str,
+    program: str = DEFAULT_PROGRAM,
+    geometry: tuple[float, float] = (0.17, 0.045),
 ) -> dict[str, Any]:
-    """The ``hello`` message sent on connect."""
+    """The ``hello`` message sent on connect and after a switch.
+
+    ``geometry``: the running robot's ``(W, R)``, m. ``yaw_sign``: the sign of the yaw
+    rates shown on ``/ws`` and by MyViz relative to the model's (> 0 turning left), which
+    the cockpit's plots follow.
+    """
     return {
         "v": VERSION, "type": "hello", "server": "geeros", "version": version,
         "controllers": list(controllers), "presets": list(presets),
         "scenarios": list(scenarios), "controller": controller, "preset": preset,
+        "programs": list(PROGRAMS), "program": program,
+        "geometry": {"W": float(geometry[0]), "R": float(geometry[1])},
+        "yaw_sign": robot.PROGRAM_YAW_SIGN,
     }  # fmt: skip
 
 
@@ -286,18 +311,33 @@ def event(name: str, t: float) -> dict[str, Any]:
 
 def _validate_hello(obj: Mapping[str, Any]) -> None:
     _only(obj, ("server", "version", "controllers", "presets", "scenarios", "controller",
-                "preset"))  # fmt: skip
+                "preset", "programs", "program", "geometry", "yaw_sign"))  # fmt: skip
     if obj.get("server") != "geeros":
         raise SchemaError("field 'server' must be \"geeros\"")
     for key in ("version", "controller", "preset"):
         _str(obj, key)
-    for key in ("controllers", "presets", "scenarios"):
+    for key in ("controllers", "presets", "scenarios", "programs"):
         _str_list(obj, key)
+    _str(obj, "program", tuple(PROGRAMS))
+    geometry = obj.get("geometry")
+    if not isinstance(geometry, dict) or set(geometry) != {"W", "R"}:
+        raise SchemaError("field 'geometry' must be an object with W and R")
+    _finite(geometry, "W", 0.0)
+    _finite(geometry, "R", 0.0)
+    if obj.get("yaw_sign") not in (1, -1, 1.0, -1.0):
+        raise SchemaError("field 'yaw_sign' must be 1 or -1")
 
 
 def _validate_state(obj: Mapping[str, Any]) -> None:
     _only(obj, (*STATE_NUMBER_FIELDS, *STATE_BOOL_FIELDS, *STATE_COUNTER_FIELDS, "gains",
-                "controller", "preset"))  # fmt: skip
+                "controller", "preset", "program", "values"))  # fmt: skip
+    _str(obj, "program", tuple(PROGRAMS))
+    values = obj.get("values")
+    sent = {k.key for k in PROGRAMS[obj["program"]].sent}
+    if not isinstance(values, dict) or not set(values) <= sent:
+        raise SchemaError("field 'values' must hold the program's /ws keys")
+    for key in values:
+        _finite(values, key)
     for key in STATE_NUMBER_FIELDS:
         _finite(obj, key)
     for key in STATE_BOOL_FIELDS:

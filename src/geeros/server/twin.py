@@ -41,6 +41,9 @@ import numpy as np
 
 from geeros.errors import GeerosInputError
 from geeros.robot import COMMAND_TIMEOUT_S, CONTROL_PERIOD_S, MULTIPLIERS
+from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS
+from geeros.server.programs.balance import BalanceProgram
+from geeros.server.protocol import RobotCommand
 from geeros.server.recording import Recorder, Recording, RecordingError, load_recording
 from geeros.server.scheduler import (
     LATE_THRESHOLD_S,
@@ -55,10 +58,13 @@ log = logging.getLogger("geeros.server.twin")
 
 #: Control period (s), the program's dt.
 CONTROL_DT_S = CONTROL_PERIOD_S
-#: Publish a frame for the cockpit every this many ticks (50 Hz) ...
+#: Publish a frame for the cockpit every this many ticks of 10 ms (50 Hz) ...
 STATE_EVERY = 2
-#: ... and for the robot's protocol every this many ticks (10 Hz, the robot's 100 ms).
+#: ... and for the robot's protocol every this many (10 Hz, Geeros.py's 100 ms; each
+#: program has its own period, :attr:`Twin.robot_every`).
 ROBOT_EVERY = 10
+#: The cockpit's frame period, s.
+STATE_PERIOD_S = 0.02
 GAIN_NAMES = MULTIPLIERS
 
 
@@ -117,15 +123,25 @@ class TwinCore(Protocol):
         """One control period; the tick's signals (names of ``SimResult``, ``t``, ``fallen``)."""
         ...
 
+    def receive(self, message: Mapping[str, Any]) -> RobotCommand:
+        """One decoded ``/ws`` message, read as the program reads it (see
+        :mod:`geeros.server.programs`); what the twin applies itself comes back."""
+        ...
+
+    def ws_message(self, tick: Mapping[str, Any]) -> dict[str, str]:
+        """The program's ``/ws`` message for the latest tick."""
+        ...
+
 
 @dataclass(frozen=True)
 class TwinSettings:
     """What a core is built from: controller, parameter preset, scenario file, equations.
 
     ``None`` for the controller, the preset or the equations means the scenario's (else
-    ``stock``, ``document``, ``exact``). ``params_file``: a parameter TOML (``geeros serve
-    --params``, e.g. written by ``geeros identify``), used when ``preset`` is ``None``. A
-    core may expose the resolved names as its own ``settings``.
+    ``stock``, ``document``, ``exact``). ``program``: the robot's program
+    (:data:`geeros.robot_programs.PROGRAMS`; controller and scenario apply to ``geeros``).
+    ``params_file``: a parameter TOML (``geeros serve --params``, e.g. written by
+    ``geeros identify``), used when ``preset`` is ``None``. A core may expose the resolved names as its own ``settings``.
     """
 
     controller: str | None = "stock"
@@ -133,6 +149,7 @@ class TwinSettings:
     scenario: str | None = None
     equations: str | None = None
     params_file: str | None = None
+    program: str = DEFAULT_PROGRAM
 
 
 CoreFactory = Callable[[TwinSettings], TwinCore]
@@ -153,6 +170,11 @@ class Frame:
     gains: Mapping[str, float]
     controller: str
     preset: str
+    program: str = DEFAULT_PROGRAM
+    #: The program's ``/ws`` message at this tick (strings with its decimals).
+    ws: Mapping[str, str] = field(default_factory=dict)
+    #: The robot's track ``W`` and wheel radius ``R`` (m), of the running parameters.
+    geometry: tuple[float, float] = (0.17, 0.045)
 
 
 class TwinListener(Protocol):
@@ -193,7 +215,7 @@ class Twin:
     record_dir : path
         Where recordings are written; replay reads only from there.
     dt : float
-        Control period (s).
+        Control period (s), when the core does not give its own ``control_dt``.
     late_threshold_s : float
         Start lateness beyond which a tick counts in ``stats.late_starts`` (s).
     """
@@ -215,6 +237,8 @@ class Twin:
         self.stats = TwinStats()
         self._core = factory(self.settings)
         self.settings = getattr(self._core, "settings", self.settings)
+        # The real-time period is the core's control period (a scenario's control_dt).
+        self.dt = float(getattr(self._core, "control_dt", dt))
         self._commands: queue.SimpleQueue[_Command] = queue.SimpleQueue()
         self._listeners: list[TwinListener] = []
         self._thread: threading.Thread | None = None
@@ -286,6 +310,21 @@ class Twin:
                 break
             cmd.future.set_exception(TwinError("the twin has stopped"))
 
+    @property
+    def program(self) -> str:
+        """The running program's name."""
+        return self.settings.program
+
+    @property
+    def robot_every(self) -> int:
+        """Ticks between two ``/ws`` messages: the program's send period."""
+        return max(1, round(PROGRAMS[self.program].send_period_s / self.dt))
+
+    @property
+    def state_every(self) -> int:
+        """Ticks between two cockpit frames (50 Hz)."""
+        return max(1, round(STATE_PERIOD_S / self.dt))
+
     def run_ticks(self, n: int) -> None:
         """Run ``n`` ticks at once, without pacing (tests; the loop must not be running)."""
         if self._thread is not None:
@@ -321,7 +360,7 @@ class Twin:
                 self._advance_replay()
         elif not self._paused:
             self._advance_live()
-        robot, state = k % ROBOT_EVERY == 0, k % STATE_EVERY == 0
+        robot, state = k % self.robot_every == 0, k % self.state_every == 0
         if robot or state:
             self._frame = self._make_frame()
             for listener in self._listeners:
@@ -358,12 +397,19 @@ class Twin:
     # ------------------------------------------------------------ commands
 
     def _execute(self, cmd: _Command) -> None:
+        # The handler is looked up apart from its call: an AttributeError raised inside a
+        # handler is a bug to report as such, never an "unknown command".
+        handler = getattr(self, f"_do_{cmd.kind}", None)
+        if handler is None:
+            cmd.future.set_exception(TwinError(f"unknown twin command {cmd.kind!r}"))
+            return
         try:
-            detail = getattr(self, f"_do_{cmd.kind}")(**cmd.args)
+            detail = handler(**cmd.args)
         except (GeerosInputError, TypeError, ValueError) as exc:
             cmd.future.set_exception(exc)
-        except AttributeError:
-            cmd.future.set_exception(TwinError(f"unknown twin command {cmd.kind!r}"))
+        except Exception as exc:
+            log.exception("twin command %r failed", cmd.kind)
+            cmd.future.set_exception(exc)
         else:
             cmd.future.set_result(detail or {})
 
@@ -395,6 +441,25 @@ class Twin:
         self._timeout.command(self._live_t, vxref_mps, xiref_radps)
         self._apply_references()
 
+    def _do_ws(self, message: Mapping[str, Any], zero_setpoints: bool = False) -> dict[str, Any]:
+        # One /ws message (or the cockpit's program keys). Any valid JSON object restarts
+        # the 2 s timeout before its keys are read, as the programs do.
+        t = self._live_t
+        self._timeout.command(t)
+        cmd = self._core.receive(message)
+        vx, xi = cmd.vxref_mps, cmd.xiref_radps
+        if zero_setpoints:
+            # Geeros.py's on_message(): "if not socketOK: x1 = 0; x2 = 0".
+            vx, xi = (None if vx is None else 0.0), (None if xi is None else 0.0)
+        if vx is not None or xi is not None:
+            self._timeout.command(t, vx, xi)
+            self._apply_references()
+        if cmd.gains:
+            self._do_gains(**cmd.gains)
+        if cmd.servo_deg is not None:
+            self.servo_deg = float(cmd.servo_deg)
+        return {}
+
     def _apply_references(self) -> None:
         refs = self._timeout.references(self._live_t)
         if refs != self._applied_refs:
@@ -424,6 +489,13 @@ class Twin:
         self.servo_deg = float(deg)
 
     def _do_swap(self, core: TwinCore, settings: TwinSettings) -> dict[str, Any]:
+        dt = float(getattr(core, "control_dt", self.dt))
+        if self._thread is not None and abs(dt - self.dt) > 1e-12:
+            raise TwinError(
+                f"the new set-up's control period {dt} s differs from the running loop's "
+                f"{self.dt} s; restart geeros serve with it"
+            )
+        self.dt = dt
         self._leave_replay()
         self._finish_recording()
         self._core = core
@@ -431,9 +503,11 @@ class Twin:
         self._clear_references()
         core.set_gain_multipliers(**self._gains)
         self._tick = self._initial_tick()
+        self._frame = self._make_frame()  # the new program and geometry, for the next hello
         self._emit("reset", self._tick)
         s = self.settings
-        return {"controller": s.controller, "preset": s.preset, "scenario": s.scenario}
+        return {"controller": s.controller, "preset": s.preset, "scenario": s.scenario,
+                "program": s.program}  # fmt: skip
 
     def _do_record(self, action: str) -> dict[str, Any]:
         if action == "start":
@@ -497,6 +571,10 @@ class Twin:
 
     def _make_frame(self) -> Frame:
         tick = self._tick
+        try:
+            ws = self._core.ws_message(tick) if self._replay is None else {}
+        except AttributeError:  # a core without a protocol of its own (tests' fakes)
+            ws = {}
         return Frame(
             tick=tick,
             running=_flag(tick.get("running")),
@@ -510,6 +588,9 @@ class Twin:
             controller=self.settings.controller or "stock",
             preset=self.settings.preset
             or (Path(self.settings.params_file).name if self.settings.params_file else "document"),
+            program=self.program,
+            ws=ws,
+            geometry=getattr(self._core, "geometry", (0.17, 0.045)),
         )
 
     def with_settings(self, **changes: Any) -> TwinSettings:
@@ -528,7 +609,7 @@ def _scalar(value: Any) -> Any:
     return value
 
 
-class SimulationCore:
+class SimulationCore(BalanceProgram):
     """The engine's :class:`~geeros.sim.engine.Simulation` (one robot) as a :class:`TwinCore`.
 
     The configuration is the scenario's (or the engine's default), with the controller
@@ -572,8 +653,12 @@ class SimulationCore:
         controller = config.controller if isinstance(config.controller, str) else "custom"
         name = None if from_file else getattr(config.params, "name", "custom")
         self.settings = TwinSettings(controller, name, settings.scenario, config.equations,
-                                     settings.params_file if from_file else None)  # fmt: skip
+                                     settings.params_file if from_file else None,
+                                     DEFAULT_PROGRAM)  # fmt: skip
         self._x0 = self.sim.x0[0].copy()
+        self.control_dt = float(config.control_dt)
+        p0 = self.sim.params_list[0]
+        self.geometry = (float(p0.W), float(p0.R))
 
     def initial_tick(self) -> dict[str, Any]:
         """The state before the first step: initial state, everything else at 0."""
@@ -610,6 +695,7 @@ class Catalogue:
     controllers: list[str]
     presets: list[str]
     scenarios: dict[str, Path]
+    programs: list[str] = field(default_factory=lambda: list(PROGRAMS))
 
 
 def catalogue() -> Catalogue:
@@ -619,4 +705,29 @@ def catalogue() -> Catalogue:
     from geeros.sim.scenario import SCENARIO_DIR
 
     scenarios = {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
-    return Catalogue(SimulationCore, list(CONTROLLERS), list(PRESETS), scenarios)
+    return Catalogue(make_core, list(CONTROLLERS), list(PRESETS), scenarios, list(PROGRAMS))
+
+
+def make_core(settings: TwinSettings) -> TwinCore:
+    """The core of ``settings``: the engine for ``geeros``, else the lab program's object.
+
+    Raises
+    ------
+    GeerosInputError
+        Unknown program, controller or preset, or a bad scenario or parameter file.
+    """
+    if settings.program not in PROGRAMS:
+        raise TwinError(f"unknown program {settings.program!r}; programs: {', '.join(PROGRAMS)}")
+    if settings.program == DEFAULT_PROGRAM:
+        return SimulationCore(settings)
+    from geeros.params import load_toml, preset
+    from geeros.server.programs import make_lab_program
+
+    if settings.preset is None and settings.params_file is not None:
+        params = load_toml(str(settings.params_file))
+    else:
+        params = preset(settings.preset or "document")
+    core: Any = make_lab_program(settings.program, params, settings.equations)
+    core.settings = replace(settings, preset=None if settings.preset is None else params.name)
+    core.geometry = (float(params.W), float(params.R))
+    return core

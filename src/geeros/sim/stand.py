@@ -31,8 +31,9 @@ What the programs do each period (lab-programs.md, 2.2, 2.3, 3):
 In program units a positive voltage gives a positive speed on either wheel (the speed PID
 relies on it), so each wheel is simulated in its own program units.
 
-This module is the set-up the twin's future ``tension`` and ``vitesse`` programs use;
-:mod:`geeros.identify` fits the motor parameters with it.
+:class:`Stand` runs the same set-up one period at a time, for the twin's ``tension`` and
+``vitesse`` programs (:mod:`geeros.server.programs`); :mod:`geeros.identify` fits the motor
+parameters with :func:`simulate_stand`.
 
 >>> import numpy as np
 >>> from geeros.params import preset
@@ -228,6 +229,89 @@ def simulate_stand(
         omega_meas=meas,
         omega_true=true,
     )
+
+
+class Stand:
+    """One robot on the stand, one period at a time: :func:`simulate_stand` as a stepper.
+
+    Parameters
+    ----------
+    params : ParameterSet
+        The robot.
+    program : StandProgram, optional
+        The program's constants and effects.
+    v_batt : float
+        Battery voltage, V.
+
+    Examples
+    --------
+    >>> from geeros.params import preset
+    >>> stand = Stand(preset())
+    >>> for _ in range(300):
+    ...     meas, V = stand.step((3.0, 0.0))
+    >>> round(float(stand.omega[0]), 2), float(stand.omega[1])
+    (8.28, 0.0)
+    """
+
+    def __init__(
+        self, params: ParameterSet, program: StandProgram | None = None, v_batt: float = 7.4
+    ) -> None:
+        self.program = StandProgram() if program is None else program
+        self.v_batt = float(v_batt)
+        b, c, J = motor_coefficients(params)
+        self.b, self.c, self.J = float(b[0]), float(c[0]), float(J[0])
+        if not self.c > 0:
+            raise GeerosInputError("the stand needs a motor with damping (c > 0)")
+        T = self.program.dt
+        a = self.c / self.J
+        self._decay = math.exp(-a * T)
+        self._gain_int = -math.expm1(-a * T) / a
+        self._cpr = self.program.counts_per_rev / (2.0 * math.pi)
+        self._factor = 2.0 * self.program.pi / (self.program.counts_per_rev
+                                                * self.program.window * T)  # fmt: skip
+        self.reset()
+
+    def reset(self) -> None:
+        """Wheels at rest, counts at zero."""
+        self.omega = np.zeros(2)
+        self.angle = np.zeros(2)
+        self._hist = [np.zeros(2) for _ in range(self.program.window)]
+
+    @property
+    def steady_speed_per_volt(self) -> float:
+        """``b / c``, rad/s per V."""
+        return self.b / self.c
+
+    @property
+    def time_constant(self) -> float:
+        """``J / c``, s."""
+        return self.J / self.c
+
+    def measure(self) -> np.ndarray:
+        """This period's wheel speeds as the program computes them, ``[RD, RG]`` rad/s
+        (the window of counts up to now); call once per period, before :meth:`apply`."""
+        counts = self.angle * self._cpr
+        if self.program.quantise:
+            counts = np.floor(counts)
+        meas = (counts - self._hist[0]) * self._factor
+        self._hist.pop(0)
+        self._hist.append(counts)
+        return meas
+
+    def apply(self, u: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Hold set-points ``u = [RD, RG]`` (V) for one period; the applied voltages (V,
+        after the clip and the PWM)."""
+        T = self.program.dt
+        V = self.program.applied(np.asarray(u, float), np.full(2, self.v_batt))
+        w_ss = self.b / self.c * V
+        self.angle = self.angle + w_ss * T + (self.omega - w_ss) * self._gain_int
+        self.omega = w_ss + (self.omega - w_ss) * self._decay
+        return V
+
+    def step(self, u: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`measure`, then :meth:`apply` ``u``: ``(omega_meas, V)``."""
+        meas = self.measure()
+        return meas, self.apply(u)
 
 
 def signal_generator(
