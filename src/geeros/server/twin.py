@@ -141,7 +141,8 @@ class TwinSettings:
     ``stock``, ``document``, ``exact``). ``program``: the robot's program
     (:data:`geeros.robot_programs.PROGRAMS`; controller and scenario apply to ``geeros``).
     ``params_file``: a parameter TOML (``geeros serve --params``, e.g. written by
-    ``geeros identify``), used when ``preset`` is ``None``. A core may expose the resolved names as its own ``settings``.
+    ``geeros identify``), used when ``preset`` is ``None``. A core may expose the
+    resolved names as its own ``settings``.
     """
 
     controller: str | None = "stock"
