@@ -330,8 +330,8 @@ class Twin:
         """Run ``n`` ticks at once, without pacing (tests; the loop must not be running)."""
         if self._thread is not None:
             raise RuntimeError("run_ticks is for a twin whose loop is not running")
-        for k in range(n):
-            self._tick_once(self.stats.ticks + k)
+        for _ in range(n):
+            self._tick_once(self.stats.ticks)  # tick index k = ticks run so far
             self.stats.ticks += 1
 
     # ------------------------------------------------------------ the loop
