@@ -9,6 +9,7 @@ programs in process against the model.
 from __future__ import annotations
 
 import asyncio
+import itertools
 import json
 import logging
 import math
@@ -63,7 +64,7 @@ class Dashboard:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             temps = [float(m["Temps"]) for _, m in self.received[-40:]]
-            if len(temps) > 2 and any(b < a for a, b in zip(temps, temps[1:], strict=False)):
+            if len(temps) > 2 and any(b < a for a, b in itertools.pairwise(temps)):
                 return
             await asyncio.sleep(0.05)
         raise AssertionError("the program's start-up wait did not end")
@@ -90,8 +91,9 @@ def check_period(program: str, dash: Dashboard, t_from: float, t_to: float) -> N
     assert np.median(steps) == pytest.approx(period, abs=0.006)
 
 
-def test_tension_through_ws_keys_period_bode_point_timeout_and_logs(tmp_path: Path,
-                                                                    caplog: Any) -> None:  # fmt: skip
+def test_tension_through_ws_keys_period_bode_point_timeout_and_logs(
+    tmp_path: Path, caplog: Any
+) -> None:
     f = 1.0
 
     async def scenario() -> None:
