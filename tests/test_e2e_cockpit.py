@@ -3,7 +3,8 @@
 Starts ``geeros serve`` on a free port, runs ``web/e2e/cockpit.e2e.mjs`` (Node,
 playwright-core, Debian's headless Chromium) against it and checks that the script
 passed and saved a screenshot. The script drives the robot with the ArrowUp key,
-pushes it and checks it recovers (see the script's header for the thresholds).
+pushes it and checks it recovers, then switches to each lab program from the page and
+drives it with the program's own controls (see the script's header for the thresholds).
 
 Needs: ``node``, ``/usr/bin/chromium``, ``web/node_modules`` (``npm ci`` in ``web/``)
 and the built cockpit in ``src/geeros/server/static/`` (``npm run build``);
@@ -33,7 +34,7 @@ STATIC_INDEX = REPO / "src" / "geeros" / "server" / "static" / "index.html"
 CHROMIUM = Path("/usr/bin/chromium")
 
 SERVER_START_TIMEOUT_S = 90.0  # first start may compile the C kernels
-E2E_TIMEOUT_S = 90.0  # the script has its own hard timeout of 60 s
+E2E_TIMEOUT_S = 150.0  # the script has its own hard timeout of 120 s
 MIN_SCREENSHOT_BYTES = 20_000  # a blank 1440x900 PNG is a few kB; the cockpit is far more
 
 
@@ -143,6 +144,7 @@ def test_cockpit_drives_and_recovers_in_chromium(tmp_path: Path) -> None:
     summary = json.loads(summary_lines[-1])
     assert summary["ok"] is True, detail
     assert summary["fallen"] is False, detail
+    assert set(summary["programs"]) == {"tension", "vitesse", "boules", "angle"}, detail
 
     assert screenshot.is_file(), f"no screenshot at {screenshot}: {detail}"
     data = screenshot.read_bytes()

@@ -65,7 +65,7 @@ function initialRobot() {
     running: false, fallen: false, paused: false, replaying: false, recording: false,
     missed: 0, ticks: 0,
     gains: { Kp2: 1, Ki2: 1, Kpxi2: 1, Kixi2: 1 },
-    controller: 'stock', preset: 'document',
+    controller: 'stock', preset: 'document', program: 'geeros', values: {},
     // hidden
     osc: 0, oscRate: 0, lastDriveAt: -Infinity, pushUntil: 0, pushSign: 0,
   };
@@ -228,6 +228,10 @@ const HELLO = {
   scenarios: ['push-recovery', 'drive-square'],
   controller: 'stock',
   preset: 'document',
+  programs: ['geeros'],
+  program: 'geeros',
+  geometry: { W: 0.17, R: 0.045 },
+  yaw_sign: -1,
 };
 
 wss.on('connection', (ws) => {

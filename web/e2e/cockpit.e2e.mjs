@@ -8,9 +8,13 @@
 // Opens the cockpit, waits for the /twin connection and a state, clicks start, holds
 // ArrowUp for 2 s and checks that the robot drives (v_m > 0.05 m/s) without falling
 // (|theta| < 0.5 rad throughout), releases, pushes it forward, waits 3 s, checks it
-// recovered (not fallen, |theta| < 0.1 rad), saves a screenshot and prints one JSON
-// summary line. Exit 0 on success, 1 on failure (message on stderr), with a hard
-// overall timeout.
+// recovered (not fallen, |theta| < 0.1 rad). Then it switches program with the page's
+// program select and drives each lab program with its own controls (after the
+// program's 5 s start-up wait): tension (offset 2 V: the right wheel turns at K * 2 V),
+// vitesse (offset 5 rad/s: the wheel follows), boules (vref 20 cm/s: 0.2 m/s measured),
+// angle (start, psiref 20 deg: Angle reaches it), checking the program's plots are shown.
+// It saves a screenshot and prints one JSON summary line. Exit 0 on success, 1 on
+// failure (message on stderr), with a hard overall timeout.
 
 import { existsSync, mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -36,7 +40,7 @@ const HOLD_MS = 2000;
 const RECOVERY_MS = 3000;
 
 function parseArgs(argv) {
-  const opts = { url: null, screenshot: null, chromium: '/usr/bin/chromium', timeout: 60 };
+  const opts = { url: null, screenshot: null, chromium: '/usr/bin/chromium', timeout: 120 };
   for (let i = 0; i < argv.length; i += 1) {
     const key = argv[i];
     const value = argv[i + 1];
@@ -57,6 +61,16 @@ function parseArgs(argv) {
 }
 
 class CheckFailed extends Error {}
+
+// The lab programs and what their dashboards' controls must do (docs/labs.md):
+// tension 2 V -> omegaDroit = K * 2 V = 5.5 rad/s (document preset); the others reach
+// their set-points.
+const LABS = [
+  { name: 'tension', control: 'offset', value: 2, key: 'omegaDroit', target: 5.5, tol: 0.4 },
+  { name: 'vitesse', control: 'offset', value: 5, key: 'omegaDroit', target: 5, tol: 0.4 },
+  { name: 'boules', control: 'vref', value: 20, key: 'Vitesse longitudinale', target: 0.2, tol: 0.03 },
+  { name: 'angle', control: 'psiref', value: 20, key: 'Angle', target: 20, tol: 1.5, start: true },
+];
 
 function check(condition, message) {
   if (!condition) throw new CheckFailed(message);
@@ -156,6 +170,49 @@ async function run(opts, summary, cleanup) {
     after.state.vref === 0,
     `the speed set-point did not return to zero after releasing ArrowUp (vref = ${after.state.vref} m/s)`,
   );
+
+  // Every lab program, switched and driven from the page.
+  summary.programs = {};
+  for (const lab of LABS) {
+    await page.getByTestId('program').selectOption(lab.name);
+    await page
+      .waitForFunction((name) => window.__geeros.state?.program === name, lab.name, { timeout: 10000 })
+      .catch(() => {
+        throw new CheckFailed(`the twin does not run ${lab.name} 10 s after choosing it`);
+      });
+    check(await page.getByTestId('program-plot-0').isVisible(), `${lab.name}: its plots are not shown`);
+    // The start-up wait: Temps climbs to 5 s since the launch, then restarts near 0.
+    const temps = (low, high) =>
+      page.waitForFunction(
+        ([lo, hi]) => {
+          const t = window.__geeros.state?.values?.Temps;
+          return t !== undefined && t >= lo && t < hi;
+        },
+        [low, high],
+        { timeout: 12000 },
+      );
+    await temps(4.5, 6)
+      .then(() => temps(0, 1))
+      .catch(() => {
+        throw new CheckFailed(`${lab.name}: the start-up wait did not end`);
+      });
+    if (lab.start) {
+      await page.getByTestId('start').click();
+      await page.waitForTimeout(500);
+    }
+    await page.getByTestId(`ctl-${lab.control}`).fill(String(lab.value));
+    const reached = await page
+      .waitForFunction(
+        ([key, target, tol]) => Math.abs((window.__geeros.state?.values?.[key] ?? NaN) - target) < tol,
+        [lab.key, lab.target, lab.tol],
+        { timeout: 8000 },
+      )
+      .then(() => true)
+      .catch(() => false);
+    const s = await snapshot(page);
+    summary.programs[lab.name] = s.state.values[lab.key];
+    check(reached, `${lab.name}: ${lab.key} = ${s.state.values[lab.key]} did not reach ${lab.target} +- ${lab.tol}`);
+  }
 
   // The page shows what it received.
   const missedText = (await page.getByTestId('missed').textContent())?.trim();

@@ -18,7 +18,8 @@ import {
   type Setpoint,
 } from './drive';
 import { LANGUAGES, defaultLanguage, isStringKey, translate, type Lang, type StringKey } from './i18n';
-import { LivePlots } from './plots';
+import { LivePlots, ProgramPlots } from './plots';
+import { PROGRAMS } from './programs.generated';
 import {
   GAIN_NAMES,
   controllerMessage,
@@ -26,11 +27,13 @@ import {
   gainsMessage,
   pauseMessage,
   presetMessage,
+  programMessage,
   pushMessage,
   recordMessage,
   resetMessage,
   scenarioMessage,
   startMessage,
+  wsMessage,
   type ClientMessage,
   type Gains,
   type GainName,
@@ -193,11 +196,14 @@ el('lang').addEventListener('click', () => {
   dirty = true;
 });
 
+
 const selects = {
+  program: el<HTMLSelectElement>('program'),
   controller: el<HTMLSelectElement>('controller'),
   preset: el<HTMLSelectElement>('preset'),
   scenario: el<HTMLSelectElement>('scenario'),
 };
+selects.program.addEventListener('change', () => send(programMessage(selects.program.value)));
 selects.controller.addEventListener('change', () => send(controllerMessage(selects.controller.value)));
 selects.preset.addEventListener('change', () => send(presetMessage(selects.preset.value)));
 selects.scenario.addEventListener('change', () => {
@@ -268,6 +274,99 @@ el('gains-reset').addEventListener('click', () => {
   }
   send(gainsMessage(all));
 });
+
+// ---------------------------------------------------------------- the program's controls
+
+type ProgramName = keyof typeof PROGRAMS;
+
+function programInfo(name: string | null | undefined): (typeof PROGRAMS)[ProgramName] | null {
+  return name !== null && name !== undefined && Object.prototype.hasOwnProperty.call(PROGRAMS, name)
+    ? PROGRAMS[name as ProgramName]
+    : null;
+}
+
+/** The running program's controls (its dashboard's), their values, the last send. */
+let shownProgram: string | null = null;
+let shownLang: Lang | null = null;
+let controlValues: Record<string, number> = {};
+let lastControlsSentAt = -Infinity;
+
+function sendControls(): void {
+  if (!connection.open || Object.keys(controlValues).length === 0) return;
+  lastControlsSentAt = performance.now();
+  send(wsMessage(controlValues));
+}
+
+function buildProgramPanel(name: string): void {
+  const info = programInfo(name);
+  const panel = el('program-panel');
+  const box = el('program-controls');
+  box.replaceChildren();
+  controlValues = {};
+  const lab = info !== null && info.controls.length > 0;
+  panel.hidden = !lab;
+  el('gains-panel').hidden = lab;
+  el('drive').hidden = lab && info?.setup !== 'balancing';
+  el('plots').hidden = info !== null && info.plots.length > 0;
+  el('program-plots').hidden = !el('plots').hidden;
+  if (info !== null) {
+    el('program-summary').textContent = tr('program.maker', {
+      file: info.maker,
+      summary: lang === 'fr' ? info.summary_fr : info.summary_en,
+    });
+    for (const c of info.controls) {
+      controlValues[c.key] = c.initial;
+      const row = document.createElement('label');
+      row.className = 'gain';
+      const label = document.createElement('span');
+      label.className = 'name';
+      label.textContent = lang === 'fr' ? c.label_fr : c.label_en;
+      const output = document.createElement('output');
+      let input: HTMLInputElement | HTMLSelectElement;
+      if (c.options.length > 0) {
+        const select = document.createElement('select');
+        for (const [value, en, fr] of c.options) {
+          const option = document.createElement('option');
+          option.value = String(value);
+          option.textContent = lang === 'fr' ? fr : en;
+          select.appendChild(option);
+        }
+        input = select;
+      } else {
+        const range = document.createElement('input');
+        range.type = 'range';
+        range.min = String(c.low);
+        range.max = String(c.high);
+        range.step = String(c.step);
+        input = range;
+      }
+      input.value = String(c.initial);
+      input.dataset['testid'] = `ctl-${c.key}`;
+      output.textContent = c.options.length > 0 ? '' : String(c.initial);
+      input.addEventListener('input', () => {
+        controlValues[c.key] = Number(input.value);
+        if (c.options.length === 0) output.textContent = input.value;
+        sendControls();
+      });
+      row.append(label, input, output);
+      box.appendChild(row);
+    }
+  }
+  programPlots?.rebuild(
+    (info?.plots ?? []).map((p) => ({ title: lang === 'fr' ? p.title_fr : p.title_en, keys: p.keys })),
+    tr('plot.time'),
+  );
+  shownProgram = name;
+  shownLang = lang;
+}
+
+// The dashboards resend their controls periodically (MyViz: every 100 ms, the heading
+// dashboard every 500 ms), which keeps the program's 2 s timeout from firing.
+setInterval(() => {
+  const info = programInfo(shownProgram);
+  if (info === null || info.controls.length === 0) return;
+  if (performance.now() - lastControlsSentAt >= info.dashboard_period_s * 1000 - 5) sendControls();
+}, 50);
 
 // ---------------------------------------------------------------- driving
 
@@ -375,8 +474,10 @@ try {
 }
 
 let plots: LivePlots | null = null;
+let programPlots: ProgramPlots | null = null;
 try {
   plots = new LivePlots(el('plots'), store.plots, (key) => tr(key));
+  programPlots = new ProgramPlots(el('program-plots'), store.values);
 } catch (err) {
   console.warn('geeros cockpit: no plots:', err);
 }
@@ -407,6 +508,8 @@ function updateDom(): void {
     helloDirty = false;
     const hello = store.hello;
     el('server-version').textContent = tr('app.server', { version: hello.version });
+    fillSelect(selects.program, hello.programs, hello.program);
+    if (hello.program !== shownProgram || lang !== shownLang) buildProgramPanel(hello.program);
     fillSelect(selects.controller, hello.controllers, store.state?.controller ?? hello.controller);
     fillSelect(selects.preset, hello.presets, store.state?.preset ?? hello.preset);
     fillSelect(selects.scenario, hello.scenarios, null, tr('select.scenarioNone'));
@@ -417,8 +520,11 @@ function updateDom(): void {
   if (s === null) {
     badges.replaceChildren(badge(tr('status.noState'), 'waiting'));
   } else {
+    const balancing = programInfo(s.program)?.setup === 'balancing';
+    const runningText = balancing ? tr('status.running') : tr('status.control');
+    const idleText = balancing || s.program === 'geeros' ? tr('status.idle') : tr('status.startup');
     const list = [
-      s.fallen ? badge(tr('status.fallen'), 'fallen') : s.running ? badge(tr('status.running'), 'running') : badge(tr('status.idle'), 'idle'),
+      s.fallen ? badge(tr('status.fallen'), 'fallen') : s.running ? badge(runningText, 'running') : badge(idleText, 'idle'),
     ];
     if (s.paused) list.push(badge(tr('status.paused'), 'paused'));
     if (s.recording) list.push(badge(tr('status.recording'), 'recording'));
@@ -427,7 +533,7 @@ function updateDom(): void {
 
     el('speed').textContent = fmt(mpsToCmps(s.v_m), 1);
     el('tilt').textContent = fmt(radToDeg(s.theta), 2);
-    el('yaw-rate').textContent = fmt(radToDeg(s.xi), 1);
+    el('yaw-rate').textContent = fmt(store.yawSign * radToDeg(s.xi), 1);
     el('time').textContent = fmt(s.t, 2);
     el('ticks').textContent = String(s.ticks);
     el('missed').textContent = String(s.missed);
@@ -454,7 +560,8 @@ function updateDom(): void {
     }
   }
 
-  el('setpoint').textContent = `${fmt(currentSetpoint.vref, 0)} cm/s, ${fmt(currentSetpoint.xiref, 0)} deg/s`;
+  // The yaw-rate set-point in the sign of /ws and MyViz (the hello's), as the plots.
+  el('setpoint').textContent = `${fmt(currentSetpoint.vref, 0)} cm/s, ${fmt(store.yawSign * currentSetpoint.xiref, 0)} deg/s`;
   const gp = el('gamepad');
   gp.textContent = gamepadName === null ? tr('drive.noGamepad') : tr('drive.gamepad', { name: gamepadName.slice(0, 32) });
 }
@@ -467,9 +574,10 @@ function frame(now: number): void {
   }
   if (plots !== null && now - lastPlotAt > 40) {
     lastPlotAt = now;
-    plots.update();
+    if (el('plots').hidden) programPlots?.update();
+    else plots.update();
   }
-  scene?.render(store.state, store.path);
+  scene?.render(store.state, store.path, store.hello?.geometry);
   requestAnimationFrame(frame);
 }
 

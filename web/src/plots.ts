@@ -6,7 +6,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import type { StringKey } from './i18n';
-import type { PlotHistory, SeriesName } from './state';
+import type { PlotHistory, SeriesName, ValueHistory } from './state';
 
 /** Height of each plot area, px (four of them fill the side panel at 900 px). */
 const PLOT_HEIGHT = 145;
@@ -158,6 +158,88 @@ export class LivePlots {
     for (const { plot, box } of this.plots) {
       const width = Math.max(200, box.clientWidth);
       if (Math.abs(width - plot.width) > 1) plot.setSize({ width, height: PLOT_HEIGHT });
+    }
+  }
+}
+
+/** One plot of a program's dashboard: its title and the /ws keys drawn. */
+export interface ProgramPlotSpec {
+  readonly title: string;
+  readonly keys: readonly string[];
+}
+
+const PROGRAM_COLORS = ['#7a869a', '#2f6db5', '#c2410c', '#15803d', '#8e44ad'];
+
+/**
+ * The running program's dashboard plots (programs.generated.ts), drawn from the /ws
+ * keys of `state.values`; rebuilt when the program or the language changes.
+ */
+export class ProgramPlots {
+  private plots: { spec: ProgramPlotSpec; plot: uPlot; box: HTMLElement }[] = [];
+  private readonly resizeObserver: ResizeObserver;
+
+  constructor(
+    private readonly container: HTMLElement,
+    private readonly history: ValueHistory,
+  ) {
+    this.resizeObserver = new ResizeObserver(() => {
+      for (const { plot, box } of this.plots) {
+        const width = Math.max(200, box.clientWidth);
+        if (Math.abs(width - plot.width) > 1) plot.setSize({ width, height: PLOT_HEIGHT });
+      }
+    });
+    this.resizeObserver.observe(container);
+  }
+
+  /** Replace the plots by `specs` (an empty list removes them). */
+  rebuild(specs: readonly ProgramPlotSpec[], timeLabel: string): void {
+    for (const { plot } of this.plots) plot.destroy();
+    this.plots = [];
+    this.container.replaceChildren();
+    specs.forEach((spec, i) => {
+      const box = document.createElement('div');
+      box.className = 'plot';
+      box.dataset['testid'] = `program-plot-${i}`;
+      const titleEl = document.createElement('div');
+      titleEl.className = 'plot-title';
+      titleEl.textContent = spec.title;
+      box.appendChild(titleEl);
+      this.container.appendChild(box);
+      const options: uPlot.Options = {
+        width: Math.max(200, box.clientWidth),
+        height: PLOT_HEIGHT,
+        pxAlign: false,
+        cursor: { drag: { x: false, y: false } },
+        legend: { show: true, live: false },
+        scales: { x: { time: false }, y: { range: (_u, lo, hi) => paddedRange(lo, hi, 1) } },
+        axes: [
+          { size: 28, font: '11px system-ui, sans-serif', grid: { stroke: '#e4e8ee' } },
+          { size: 44, font: '11px system-ui, sans-serif', grid: { stroke: '#e4e8ee' } },
+        ],
+        series: [
+          { label: timeLabel },
+          ...spec.keys.map((key, j) => ({
+            label: key,
+            stroke: PROGRAM_COLORS[j % PROGRAM_COLORS.length] as string,
+            width: 1.6,
+            points: { show: false },
+          })),
+        ],
+      };
+      const plot = new uPlot(options, this.history.columns(spec.keys) as uPlot.AlignedData, box);
+      this.plots.push({ spec, plot, box });
+    });
+  }
+
+  update(): void {
+    for (const { spec, plot } of this.plots) {
+      const data = this.history.columns(spec.keys);
+      const t = data[0] as number[];
+      const tEnd = t.length > 0 ? (t[t.length - 1] as number) : 0;
+      plot.batch(() => {
+        plot.setData(data as uPlot.AlignedData, false);
+        plot.setScale('x', { min: tEnd - this.history.window_s, max: Math.max(tEnd, 1) });
+      });
     }
   }
 }

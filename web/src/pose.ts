@@ -9,10 +9,17 @@
  * No DOM and no three.js here, so that the signs are unit-tested (test/pose.test.ts).
  */
 
-/** Wheel radius, m (90 mm wheels). */
+/** Wheel radius, m (90 mm wheels), until the server's hello gives the running robot's. */
 export const WHEEL_RADIUS = 0.045;
-/** Distance between the wheels, m (the equations document's W, eq. 56). */
+/** Distance between the wheels, m (the equations document's W, eq. 56), until the hello. */
 export const TRACK_WIDTH = 0.17;
+
+/** The robot's geometry the view draws (the server's `hello.geometry`). */
+export interface Geometry {
+  readonly W: number;
+  readonly R: number;
+}
+export const DEFAULT_GEOMETRY: Geometry = { W: TRACK_WIDTH, R: WHEEL_RADIUS };
 /** Height of the drawn body above the axle, m. */
 export const BODY_HEIGHT = 0.2;
 
@@ -54,17 +61,21 @@ export function wheelAngles(theta_m: number, psi: number, W = TRACK_WIDTH, R = W
  * rotation by a about Z sends +Y towards -X, so a forward tilt theta is a rotation by
  * -theta, and a wheel rolling forward by angle phi turns by -phi.
  */
-export function robotPose(s: { x_m: number; y_m: number; psi: number; theta: number; theta_m: number }): RobotPose {
-  const wheels = wheelAngles(s.theta_m, s.psi);
+export function robotPose(
+  s: { x_m: number; y_m: number; psi: number; theta: number; theta_m: number },
+  geometry: Geometry = DEFAULT_GEOMETRY,
+): RobotPose {
+  const { W, R } = geometry;
+  const wheels = wheelAngles(s.theta_m, s.psi, W, R);
   return {
-    axle: worldToThree(s.x_m, s.y_m, WHEEL_RADIUS),
+    axle: worldToThree(s.x_m, s.y_m, R),
     headingY: s.psi,
     bodyZ: -s.theta,
     rightWheelZ: -wheels.right,
     leftWheelZ: -wheels.left,
     // The right wheel (RD) sits at world y = -W/2, i.e. local Z = +W/2.
-    rightWheelOffset: TRACK_WIDTH / 2,
-    leftWheelOffset: -TRACK_WIDTH / 2,
+    rightWheelOffset: W / 2,
+    leftWheelOffset: -W / 2,
   };
 }
 

@@ -53,6 +53,14 @@ export interface HelloMessage {
   scenarios: string[];
   controller: string;
   preset: string;
+  /** The robot's programs (programs.generated.ts describes each). */
+  programs: string[];
+  /** The running program. */
+  program: string;
+  /** The running robot's track W and wheel radius R, m (its parameter preset). */
+  geometry: { W: number; R: number };
+  /** Sign of the yaw rates on /ws and in MyViz relative to the model's (-1: > 0 turning right). */
+  yaw_sign: number;
 }
 
 /** One sample of the twin, SI units, angles in rad (docs/protocol.md, `state`). */
@@ -97,6 +105,10 @@ export interface StateMessage {
   gains: Gains;
   controller: string;
   preset: string;
+  /** The running program. */
+  program: string;
+  /** The program's /ws keys now, as numbers (its dashboard's values). */
+  values: Record<string, number>;
 }
 
 export interface AckMessage {
@@ -225,7 +237,34 @@ function validateHello(o: Obj): HelloMessage {
     scenarios: strList(o, 'scenarios'),
     controller: str(o, 'controller'),
     preset: str(o, 'preset'),
+    programs: strList(o, 'programs'),
+    program: str(o, 'program'),
+    geometry: validateGeometry(o),
+    yaw_sign: validateYawSign(o),
   };
+}
+
+function validateGeometry(o: Obj): { W: number; R: number } {
+  const g = o['geometry'];
+  if (!isObject(g)) throw new InvalidMessage(`field 'geometry' must be an object, got ${describe(g)}`);
+  const W = finite(g, 'W');
+  const R = finite(g, 'R');
+  if (!(W > 0 && R > 0)) throw new InvalidMessage(`geometry W, R must be > 0, got ${W}, ${R}`);
+  return { W, R };
+}
+
+function validateYawSign(o: Obj): number {
+  const value = o['yaw_sign'];
+  if (value !== 1 && value !== -1) throw new InvalidMessage(`field 'yaw_sign' must be 1 or -1, got ${describe(value)}`);
+  return value;
+}
+
+function validateValues(o: Obj): Record<string, number> {
+  const v = o['values'];
+  if (!isObject(v)) throw new InvalidMessage(`field 'values' must be an object, got ${describe(v)}`);
+  const out: Record<string, number> = {};
+  for (const key of Object.keys(v)) out[key] = finite(v, key);
+  return out;
 }
 
 function validateGains(o: Obj): Gains {
@@ -260,6 +299,8 @@ function validateState(o: Obj): StateMessage {
     gains: validateGains(o),
     controller: str(o, 'controller'),
     preset: str(o, 'preset'),
+    program: str(o, 'program'),
+    values: validateValues(o),
   };
 }
 
@@ -351,6 +392,8 @@ export type ClientMessage =
   | { v: 1; type: 'controller'; name: string }
   | { v: 1; type: 'preset'; name: string }
   | { v: 1; type: 'scenario'; name: string }
+  | { v: 1; type: 'program'; name: string }
+  | { v: 1; type: 'ws'; values: Record<string, number> }
   | { v: 1; type: 'record'; action: 'start' | 'stop' }
   | { v: 1; type: 'replay'; path: string };
 
@@ -449,6 +492,21 @@ export function presetMessage(name: string): ClientMessage {
 
 export function scenarioMessage(name: string): ClientMessage {
   return { v: 1, type: 'scenario', name: checkName('scenario name', name) };
+}
+
+export function programMessage(name: string): ClientMessage {
+  return { v: 1, type: 'program', name: checkName('program name', name) };
+}
+
+/**
+ * The running program's own /ws keys (its dashboard's controls), read by the program as
+ * a /ws message is.
+ */
+export function wsMessage(values: Record<string, number>): ClientMessage {
+  const keys = Object.keys(values);
+  if (keys.length === 0) throw new ProtocolError('a ws message needs at least one key');
+  for (const key of keys) checkRange(key, values[key] as number, -Number.MAX_VALUE, Number.MAX_VALUE);
+  return { v: 1, type: 'ws', values: { ...values } };
 }
 
 export function recordMessage(action: 'start' | 'stop'): ClientMessage {

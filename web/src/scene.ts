@@ -7,7 +7,7 @@
  */
 
 import * as THREE from 'three';
-import { BODY_HEIGHT, TRACK_WIDTH, WHEEL_RADIUS, robotPose, worldToThree } from './pose';
+import { BODY_HEIGHT, DEFAULT_GEOMETRY, TRACK_WIDTH, WHEEL_RADIUS, robotPose, worldToThree, type Geometry } from './pose';
 import type { StateMessage } from './protocol';
 import type { PathHistory } from './state';
 
@@ -169,8 +169,14 @@ export class RobotScene {
   }
 
   /** Draw one frame for the latest state (or the robot at rest before the first one). */
-  render(state: StateMessage | null, path: PathHistory): void {
-    const pose = robotPose(state ?? { x_m: 0, y_m: 0, psi: 0, theta: 0, theta_m: 0 });
+  render(state: StateMessage | null, path: PathHistory, geometry: Geometry = DEFAULT_GEOMETRY): void {
+    const pose = robotPose(state ?? { x_m: 0, y_m: 0, psi: 0, theta: 0, theta_m: 0 }, geometry);
+    // The running robot's geometry: wheels at +-W/2, scaled to its radius.
+    const k = geometry.R / WHEEL_RADIUS;
+    this.rightWheel.position.z = pose.rightWheelOffset;
+    this.leftWheel.position.z = pose.leftWheelOffset;
+    this.rightWheel.scale.set(k, k, 1);
+    this.leftWheel.scale.set(k, k, 1);
     this.robot.position.set(...pose.axle);
     this.robot.rotation.y = pose.headingY;
     this.body.rotation.z = pose.bodyZ;
@@ -187,9 +193,9 @@ export class RobotScene {
       this.pathPositions[3 * i + 1] = p[1];
       this.pathPositions[3 * i + 2] = p[2];
     }
-    const geometry = this.pathLine.geometry;
-    geometry.setDrawRange(0, n);
-    (geometry.getAttribute('position') as THREE.BufferAttribute).needsUpdate = true;
+    const line = this.pathLine.geometry;
+    line.setDrawRange(0, n);
+    (line.getAttribute('position') as THREE.BufferAttribute).needsUpdate = true;
 
     // Camera: smooth follow of a point a little above the axle.
     const goal = new THREE.Vector3(pose.axle[0], 0.12, pose.axle[2]);

@@ -83,14 +83,17 @@ export class RingBuffer {
 
 // ---------------------------------------------------------------- plot series
 
-/** The plotted signals, in display units. */
+/**
+ * The plotted signals, in display units. Yaw rates are shown with `yawSign` (the
+ * server's `hello.yaw_sign`: the sign of /ws and MyViz, > 0 turning right).
+ */
 export const SERIES = {
   theta: { unit: 'deg', from: (s: StateMessage) => radToDeg(s.theta) },
   theta_est: { unit: 'deg', from: (s: StateMessage) => radToDeg(s.theta_est) },
   v_m: { unit: 'cm/s', from: (s: StateMessage) => mpsToCmps(s.v_m) },
   vref: { unit: 'cm/s', from: (s: StateMessage) => mpsToCmps(s.vref) },
-  xi: { unit: 'deg/s', from: (s: StateMessage) => radToDeg(s.xi) },
-  xiref: { unit: 'deg/s', from: (s: StateMessage) => radToDeg(s.xiref) },
+  xi: { unit: 'deg/s', from: (s: StateMessage, yawSign: number) => yawSign * radToDeg(s.xi) },
+  xiref: { unit: 'deg/s', from: (s: StateMessage, yawSign: number) => yawSign * radToDeg(s.xiref) },
   V_RD: { unit: 'V', from: (s: StateMessage) => s.V_RD },
   V_RG: { unit: 'V', from: (s: StateMessage) => s.V_RG },
 } as const;
@@ -101,6 +104,8 @@ export const SERIES_NAMES = Object.keys(SERIES) as SeriesName[];
 export class PlotHistory {
   readonly t: RingBuffer;
   readonly series: Record<SeriesName, RingBuffer>;
+  /** Sign of the yaw rates shown (the server's hello; 1 until it arrives). */
+  yawSign = 1;
 
   /**
    * @param capacity samples kept (the server sends 50 per second)
@@ -120,7 +125,7 @@ export class PlotHistory {
     // Simulated time going back means a reset, a restart or a replay: start afresh.
     if (last !== undefined && state.t < last) this.clear();
     this.t.push(state.t);
-    for (const name of SERIES_NAMES) this.series[name].push(SERIES[name].from(state));
+    for (const name of SERIES_NAMES) this.series[name].push(SERIES[name].from(state, this.yawSign));
   }
 
   clear(): void {
@@ -135,6 +140,60 @@ export class PlotHistory {
     let first = 0;
     while (first < t.length && (t[first] as number) < tEnd - this.window_s) first += 1;
     return [t.slice(first), ...names.map((n) => this.series[n].toArray().slice(first))];
+  }
+}
+
+/**
+ * Time histories of the running program's /ws keys (`state.values`), for the plots of
+ * its dashboard; cleared when the program changes or time goes back.
+ */
+export class ValueHistory {
+  readonly t: RingBuffer;
+  private readonly buffers = new Map<string, RingBuffer>();
+  program: string | null = null;
+
+  constructor(
+    readonly capacity = 600,
+    readonly window_s = 10,
+  ) {
+    this.t = new RingBuffer(capacity);
+  }
+
+  add(state: StateMessage): void {
+    const last = this.t.last();
+    if (state.program !== this.program || (last !== undefined && state.t < last)) {
+      this.clear();
+      this.program = state.program;
+    }
+    this.t.push(state.t);
+    for (const [key, value] of Object.entries(state.values)) {
+      let buffer = this.buffers.get(key);
+      if (buffer === undefined) {
+        buffer = new RingBuffer(this.capacity);
+        // A key appearing late is padded so that every column has the time's length.
+        for (let i = 1; i < this.t.length; i += 1) buffer.push(Number.NaN);
+        this.buffers.set(key, buffer);
+      }
+      buffer.push(value);
+    }
+  }
+
+  clear(): void {
+    this.t.clear();
+    this.buffers.clear();
+  }
+
+  /** [t, ...one column per key] over the last `window_s` s; NaN where a key is missing. */
+  columns(keys: readonly string[]): number[][] {
+    const t = this.t.toArray();
+    const tEnd = t.length > 0 ? (t[t.length - 1] as number) : 0;
+    let first = 0;
+    while (first < t.length && (t[first] as number) < tEnd - this.window_s) first += 1;
+    const cols = keys.map((key) => {
+      const buffer = this.buffers.get(key);
+      return buffer === undefined ? t.map(() => Number.NaN) : buffer.toArray();
+    });
+    return [t.slice(first), ...cols.map((c) => c.slice(first))];
   }
 }
 
@@ -191,10 +250,16 @@ export class CockpitStore {
   maxAbsTheta = 0;
   readonly plots: PlotHistory;
   readonly path: PathHistory;
+  readonly values = new ValueHistory();
 
   constructor(plots = new PlotHistory(), path = new PathHistory()) {
     this.plots = plots;
     this.path = path;
+  }
+
+  /** Sign of the yaw rates shown (/ws and MyViz's), from the hello. */
+  get yawSign(): number {
+    return this.hello?.yaw_sign ?? 1;
   }
 
   setConnected(connected: boolean): void {
@@ -203,6 +268,7 @@ export class CockpitStore {
 
   onHello(hello: HelloMessage): void {
     this.hello = hello;
+    this.plots.yawSign = hello.yaw_sign;
   }
 
   onState(state: StateMessage): void {
@@ -211,6 +277,7 @@ export class CockpitStore {
     this.state = state;
     this.maxAbsTheta = Math.max(this.maxAbsTheta, Math.abs(state.theta));
     this.plots.add(state);
+    this.values.add(state);
     this.path.add(state.x_m, state.y_m);
   }
 
@@ -220,6 +287,7 @@ export class CockpitStore {
     if (event.name === 'reset') {
       this.path.clear();
       this.plots.clear();
+      this.values.clear();
     }
   }
 
@@ -230,7 +298,14 @@ export class CockpitStore {
 
   snapshot(): CockpitSnapshot {
     return Object.freeze({
-      state: this.state === null ? null : Object.freeze({ ...this.state, gains: Object.freeze({ ...this.state.gains }) }),
+      state:
+        this.state === null
+          ? null
+          : Object.freeze({
+              ...this.state,
+              gains: Object.freeze({ ...this.state.gains }),
+              values: Object.freeze({ ...this.state.values }),
+            }),
       connected: this.connected,
       lastEvent: this.lastEvent === null ? null : Object.freeze({ ...this.lastEvent }),
       maxAbsTheta: this.maxAbsTheta,

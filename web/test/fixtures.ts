@@ -27,6 +27,8 @@ export function goodState(overrides: Record<string, unknown> = {}): Record<strin
     gains: { Kp2: 1, Ki2: 1, Kpxi2: 1, Kixi2: 1 },
     controller: 'stock',
     preset: 'document',
+    program: 'geeros',
+    values: { Temps: 1.25, 'Vitesse de rotation': -1.15 },
     ...overrides,
   };
 }
@@ -42,6 +44,10 @@ export function goodHello(overrides: Record<string, unknown> = {}): Record<strin
     scenarios: ['push'],
     controller: 'stock',
     preset: 'document',
+    programs: ['tension', 'vitesse', 'geeros', 'boules', 'angle'],
+    program: 'geeros',
+    geometry: { W: 0.17, R: 0.045 },
+    yaw_sign: -1,
     ...overrides,
   };
 }

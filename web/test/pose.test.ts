@@ -54,3 +54,15 @@ describe('robot pose', () => {
     expect(top[0]).toBeGreaterThan(0);
   });
 });
+
+describe('geometry from the server', () => {
+  it('puts the wheels at +-W/2 and the axle at R of the running robot', () => {
+    const pose = robotPose(rest, { W: 0.14, R: 0.05 });
+    expect(pose.rightWheelOffset).toBeCloseTo(0.07, 15);
+    expect(pose.leftWheelOffset).toBeCloseTo(-0.07, 15);
+    expect(pose.axle[1]).toBe(0.05);
+    // Turning in place by psi: each wheel rolls W psi / (2 R).
+    const turn = robotPose({ ...rest, psi: 1 }, { W: 0.14, R: 0.05 });
+    expect(turn.rightWheelZ).toBeCloseTo(-0.14 / 0.1, 12);
+  });
+});

@@ -116,6 +116,11 @@ describe('server messages: malformed', () => {
     expect(refused(goodHello({ presets: ['a', 2] }))).toContain('presets');
     expect(refused(without(goodHello(), 'scenarios'))).toContain('scenarios');
     expect(refused(without(goodHello(), 'version'))).toContain('version');
+    expect(refused(goodHello({ geometry: { W: 0.14 } }))).toContain("'R'");
+    expect(refused(goodHello({ geometry: { W: -1, R: 0.045 } }))).toContain('> 0');
+    expect(refused(goodHello({ yaw_sign: 2 }))).toContain('yaw_sign');
+    expect(refused(without(goodHello(), 'program'))).toContain('program');
+    expect(refused(goodState({ values: { Temps: '1.00' } }))).toContain('Temps');
     expect(refused({ v: 1, type: 'ack' })).toContain('request');
     expect(refused({ v: 1, type: 'ack', request: 'record', detail: 'x' })).toContain('detail');
     expect(refused({ v: 1, type: 'ack', request: 'record', detail: null })).toContain('detail');

@@ -1,8 +1,18 @@
 // Units, ring buffers and the store.
 import { describe, expect, it } from 'vitest';
 import { validateServerMessage, type StateMessage } from '../src/protocol';
-import { CockpitStore, PathHistory, PlotHistory, RingBuffer, cmpsToMps, degToRad, mpsToCmps, radToDeg } from '../src/state';
-import { goodState } from './fixtures';
+import {
+  CockpitStore,
+  PathHistory,
+  PlotHistory,
+  RingBuffer,
+  ValueHistory,
+  cmpsToMps,
+  degToRad,
+  mpsToCmps,
+  radToDeg,
+} from '../src/state';
+import { goodHello, goodState } from './fixtures';
 
 function state(overrides: Record<string, unknown> = {}): StateMessage {
   const r = validateServerMessage(goodState(overrides));
@@ -100,5 +110,31 @@ describe('CockpitStore', () => {
     store.onEvent({ v: 1, type: 'event', name: 'reset', t: 1.02 });
     expect(store.path.length).toBe(0);
     expect(store.plots.t.length).toBe(0);
+  });
+});
+
+describe('yaw sign and program values', () => {
+  it('plots the yaw rate with the hello\'s sign, as /ws and MyViz show it', () => {
+    const store = new CockpitStore();
+    const hello = validateServerMessage(goodHello({ yaw_sign: -1 }));
+    if (!hello.ok || hello.message.type !== 'hello') throw new Error('fixture invalid');
+    store.onHello(hello.message);
+    store.onState(state({ xi: 0.5, xiref: 0.25 })); // turning left in the model's sign
+    expect(store.yawSign).toBe(-1);
+    expect(store.plots.series.xi.last()).toBeCloseTo(-radToDeg(0.5), 12);
+    expect(store.plots.series.xiref.last()).toBeCloseTo(-radToDeg(0.25), 12);
+  });
+
+  it('keeps the program\'s /ws keys and restarts on a program change', () => {
+    const h = new ValueHistory(10, 5);
+    h.add(state({ t: 0, program: 'tension', values: { Temps: 0, Consigne: 1 } }));
+    h.add(state({ t: 0.02, program: 'tension', values: { Temps: 0.02, Consigne: 2, omegaDroit: 0.5 } }));
+    const [t, consigne, omega] = h.columns(['Consigne', 'omegaDroit']);
+    expect(t).toEqual([0, 0.02]);
+    expect(consigne).toEqual([1, 2]);
+    expect(omega?.[0]).toBeNaN(); // a key appearing late is padded
+    expect(omega?.[1]).toBe(0.5);
+    h.add(state({ t: 1, program: 'vitesse', values: { Consigne: 3 } }));
+    expect(h.columns(['Consigne'])).toEqual([[1], [3]]);
   });
 });
