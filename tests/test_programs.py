@@ -255,7 +255,7 @@ def test_speed_pid_step_matches_the_closed_loop_model(tmp_path) -> None:
                                      T=np.arange(2 * n) * 0.01, U=np.full(2 * n, 5.0))  # fmt: skip
     y = y10[::2]
     # Within 1.5 encoder counts (0.077 rad/s each: the floor of the counts, the PWM's
-    # 1/400 steps) at every sample; the overshoot (20 %) is the model's.
+    # 1/400 steps) at every sample; the overshoot (31 %, docs/labs.md) is the model's.
     assert np.max(np.abs(w - y)) < 1.5 * 0.0770
     assert w.max() == pytest.approx(y.max(), abs=0.08) and y.max() > 5.8
     assert column(rows, "omegaGauche").max() == 0.0  # the unused wheel held at 0 rad/s
