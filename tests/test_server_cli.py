@@ -84,3 +84,26 @@ def test_serve_refuses_an_unknown_controller(tmp_path: Path) -> None:
     )  # fmt: skip
     assert result.returncode == 2
     assert "pid9000" in result.stderr and "stock" in result.stderr
+
+
+def test_serve_refuses_an_unknown_program_with_the_list_and_help_lists_them(
+    tmp_path: Path,
+) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "geeros", "serve", "--program", "dance"],
+        cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=START_TIMEOUT_S,
+    )  # fmt: skip
+    assert result.returncode == 2
+    for name, maker in (("tension", "CommandeEnTension2.py"), ("angle", "AsservissementAngle.py")):
+        assert name in result.stderr and maker in result.stderr
+    helps = {}
+    for lang in ("en", "fr"):
+        env = dict(_env(), GEEROS_LANG=lang)
+        helps[lang] = subprocess.run(
+            [sys.executable, "-m", "geeros", "serve", "--help"],
+            cwd=tmp_path, env=env, capture_output=True, text=True, timeout=START_TIMEOUT_S,
+        ).stdout  # fmt: skip
+    # One line per program, in each language.
+    for name in ("tension", "vitesse", "geeros", "boules", "angle"):
+        assert sum(line.strip().startswith(name + " ") for line in helps["en"].splitlines()) == 1
+    assert "wheels free" in helps["en"] and "roues libres" in helps["fr"]

@@ -44,6 +44,8 @@ ROBOT_QUEUE = 10
 TWIN_QUEUE = 50
 #: At most this many "ignored message" log lines per connection and second.
 LOG_LINES_PER_S = 5
+#: Distinct ignored keys logged per connection (each once), at most.
+MAX_LOGGED_KEYS = 64
 
 APP_KEY: web.AppKey[Hub] = web.AppKey("geeros_hub")
 
@@ -233,6 +235,8 @@ def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
     ):
         new = [str(k)[:40] for k in keys if str(k)[:40] not in client.logged_keys]
         for key in new:  # one line per key and connection; MyViz resends every 100 ms
+            if len(client.logged_keys) >= MAX_LOGGED_KEYS:
+                break  # a client inventing keys cannot grow the set (or the log) forever
             client.logged_keys.add(key)
             log.warning("%s: %s key %r ignored", client.name, kind, key)
     # Fire and forget: the robot's protocol has no answers. The program reads the keys in

@@ -46,6 +46,7 @@ from typing import Any
 
 from geeros import robot
 from geeros.errors import GeerosInputError
+from geeros.robot_programs import PROGRAMS
 from geeros.robot import (
     VREF_LIMIT_CMPS,
     VREF_SANITY_CMPS,
@@ -53,21 +54,26 @@ from geeros.robot import (
     XIREF_SANITY_DEGPS,
 )
 
+#: The tick signal each key of Geeros.py's message shows and the factor applied to it;
+#: the keys' order and decimals are geeros.robot_programs.PROGRAMS["geeros"]'s.
+_SIGNALS: dict[str, tuple[str, float]] = {
+    "Temps": ("t", 1.0),
+    "commandeDroit": ("V_RD_cmd", 1.0),
+    "commandeGauche": ("V_RG_cmd", 1.0),
+    "omega": ("gyro", 1.0),
+    "omegaDroit": ("omega_RD", 1.0),
+    "omegaGauche": ("omega_RG", 1.0),
+    "thetames": ("thetames", 1.0),
+    "Consigne vitesse longitudinale": ("vxref", 1.0),
+    "Consigne vitesse de rotation": ("xiref", robot.DASHBOARD_YAW_PER_RADPS),
+    "Vitesse longitudinale": ("vx_meas", 1.0),
+    "Vitesse de rotation": ("xi_meas", robot.DASHBOARD_YAW_PER_RADPS),
+}
 #: Keys of the robot's message, in the program's order, with the tick signal each one
 #: shows, the factor applied to it and the number of decimals.
 #: (key, signal name, factor, decimals)
-ROBOT_FIELDS: tuple[tuple[str, str, float, int], ...] = (
-    ("Temps", "t", 1.0, 2),
-    ("commandeDroit", "V_RD_cmd", 1.0, 2),
-    ("commandeGauche", "V_RG_cmd", 1.0, 2),
-    ("omega", "gyro", 1.0, 3),
-    ("omegaDroit", "omega_RD", 1.0, 2),
-    ("omegaGauche", "omega_RG", 1.0, 2),
-    ("thetames", "thetames", 1.0, 3),
-    ("Consigne vitesse longitudinale", "vxref", 1.0, 2),
-    ("Consigne vitesse de rotation", "xiref", robot.DASHBOARD_YAW_PER_RADPS, 2),
-    ("Vitesse longitudinale", "vx_meas", 1.0, 2),
-    ("Vitesse de rotation", "xi_meas", robot.DASHBOARD_YAW_PER_RADPS, 2),
+ROBOT_FIELDS: tuple[tuple[str, str, float, int], ...] = tuple(
+    (k.key, *_SIGNALS[k.key], k.decimals) for k in PROGRAMS["geeros"].sent
 )
 
 #: The keys, in order.

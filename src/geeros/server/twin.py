@@ -572,10 +572,9 @@ class Twin:
 
     def _make_frame(self) -> Frame:
         tick = self._tick
-        try:
-            ws = self._core.ws_message(tick) if self._replay is None else {}
-        except AttributeError:  # a core without a protocol of its own (tests' fakes)
-            ws = {}
+        # The program's /ws message (during a replay, Geeros.py's shows the replayed tick).
+        ws_message = getattr(self._core, "ws_message", None)
+        ws = ws_message(tick) if ws_message is not None else {}
         return Frame(
             tick=tick,
             running=_flag(tick.get("running")),
