@@ -107,3 +107,13 @@ def test_serve_refuses_an_unknown_program_with_the_list_and_help_lists_them(
     for name in ("tension", "vitesse", "geeros", "boules", "angle"):
         assert sum(line.strip().startswith(name + " ") for line in helps["en"].splitlines()) == 1
     assert "wheels free" in helps["en"] and "roues libres" in helps["fr"]
+
+
+def test_serve_refuses_a_scenario_with_a_lab_program(tmp_path: Path) -> None:
+    scenario = REPO / "src" / "geeros" / "scenarios" / "balance.toml"
+    result = subprocess.run(
+        [sys.executable, "-m", "geeros", "serve", "--program", "vitesse", "--scenario",
+         str(scenario)],
+        cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=START_TIMEOUT_S,
+    )  # fmt: skip
+    assert result.returncode == 2 and "--program vitesse" in result.stderr

@@ -150,6 +150,12 @@ def run(args: argparse.Namespace) -> int:
             f"jeu de paramètres inconnu {args.preset!r} ; jeux : {', '.join(cat.presets)}",
         ))  # fmt: skip
     scenario = None
+    if args.scenario is not None and args.program != "geeros":
+        raise GeerosInputError(
+            tr(f"--scenario runs the balancing program: it cannot go with --program {args.program}",
+               f"--scenario fait tourner le programme d'équilibre : incompatible avec --program "
+               f"{args.program}")
+        )  # fmt: skip
     if args.scenario is not None:
         path = Path(args.scenario)
         if not path.is_file():

@@ -31,7 +31,7 @@ from aiohttp import WSMsgType, web
 from geeros import __version__, robot
 from geeros.errors import GeerosInputError
 from geeros.i18n import tr
-from geeros.robot_programs import PROGRAMS, foreign_keys, unknown_keys
+from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS, foreign_keys, unknown_keys
 from geeros.server import DEFAULT_HOST, DEFAULT_PORT, protocol, schema
 from geeros.server.twin import Frame, Twin, TwinError, load_recording
 
@@ -346,9 +346,9 @@ async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
             raise TwinError(
                 f"unknown scenario {name!r}; scenarios: {', '.join(sorted(hub.scenarios))}"
             )
-        # The scenario's own controller and parameters.
+        # The scenario's own controller and parameters; scenarios run Geeros.py.
         settings = twin.with_settings(scenario=str(hub.scenarios[name]), controller=None,
-                                      preset=None)  # fmt: skip
+                                      preset=None, program=DEFAULT_PROGRAM)  # fmt: skip
     async with hub.swap_lock:
         # Building a simulation takes milliseconds to seconds: never in the loop's thread.
         core = await asyncio.get_running_loop().run_in_executor(None, twin.factory, settings)

@@ -46,13 +46,13 @@ from typing import Any
 
 from geeros import robot
 from geeros.errors import GeerosInputError
-from geeros.robot_programs import PROGRAMS
 from geeros.robot import (
     VREF_LIMIT_CMPS,
     VREF_SANITY_CMPS,
     XIREF_LIMIT_DEGPS,
     XIREF_SANITY_DEGPS,
 )
+from geeros.robot_programs import PROGRAMS
 
 #: The tick signal each key of Geeros.py's message shows and the factor applied to it;
 #: the keys' order and decimals are geeros.robot_programs.PROGRAMS["geeros"]'s.
