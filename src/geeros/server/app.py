@@ -335,7 +335,9 @@ async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
         settings = twin.with_settings(controller=name)
     elif what == "program":
         if name not in PROGRAMS:
-            raise TwinError(f"unknown program {name!r}; programs: {', '.join(PROGRAMS)}")
+            raise TwinError(tr(f"unknown program {name!r}; programs: {', '.join(PROGRAMS)}",
+                               f"programme inconnu {name!r} ; programmes : "
+                               f"{', '.join(PROGRAMS)}"))  # fmt: skip
         settings = twin.with_settings(program=name)
     elif what == "preset":
         if name not in hub.presets:

@@ -40,6 +40,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 from geeros.robot import COMMAND_TIMEOUT_S, CONTROL_PERIOD_S, MULTIPLIERS
 from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS
 from geeros.server.programs.balance import BalanceProgram
@@ -493,9 +494,11 @@ class Twin:
         dt = float(getattr(core, "control_dt", self.dt))
         if self._thread is not None and abs(dt - self.dt) > 1e-12:
             raise TwinError(
-                f"the new set-up's control period {dt} s differs from the running loop's "
-                f"{self.dt} s; restart geeros serve with it"
-            )
+                tr(f"the new set-up's control period {dt} s differs from the running loop's "
+                   f"{self.dt} s; restart geeros serve with it",
+                   f"la période de commande du nouveau montage, {dt} s, diffère de celle de la "
+                   f"boucle en cours, {self.dt} s ; relancez geeros serve avec lui")
+            )  # fmt: skip
         self.dt = dt
         self._leave_replay()
         self._finish_recording()
@@ -717,7 +720,10 @@ def make_core(settings: TwinSettings) -> TwinCore:
         Unknown program, controller or preset, or a bad scenario or parameter file.
     """
     if settings.program not in PROGRAMS:
-        raise TwinError(f"unknown program {settings.program!r}; programs: {', '.join(PROGRAMS)}")
+        raise TwinError(
+            tr(f"unknown program {settings.program!r}; programs: {', '.join(PROGRAMS)}",
+               f"programme inconnu {settings.program!r} ; programmes : {', '.join(PROGRAMS)}")
+        )  # fmt: skip
     if settings.program == DEFAULT_PROGRAM:
         return SimulationCore(settings)
     from geeros.params import load_toml, preset

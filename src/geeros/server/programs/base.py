@@ -23,6 +23,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 from geeros.robot import COMMAND_TIMEOUT_S, CONTROL_PERIOD_S
 from geeros.robot_programs import PROGRAMS, AcceptedKey, LabProgram
 from geeros.server.protocol import RobotCommand, RobotMessageError
@@ -103,16 +104,20 @@ class LabCore:
 
     def start(self) -> None:
         raise GeerosInputError(
-            f"the {self.info.name} program ({self.info.maker}) has no start: its control runs "
-            "from the end of the start-up wait"
-        )
+            tr(f"the {self.info.name} program ({self.info.maker}) has no start: its control "
+               "runs from the end of the start-up wait",
+               f"le programme {self.info.name} ({self.info.maker}) n'a pas de démarrage : sa "
+               "commande tourne dès la fin de l'attente de démarrage")
+        )  # fmt: skip
 
     def set_references(self, vxref_mps: float, xiref_radps: float) -> None:
         """The cockpit's drive set-points: not read by this program (its keys are)."""
 
     def push(self, force_N: float, duration_s: float, height_m: float | None = None,
              direction: str = "forward") -> None:  # fmt: skip
-        raise GeerosInputError(f"no push in the {self.info.name} program's set-up")
+        raise GeerosInputError(tr(f"no push in the {self.info.name} program's set-up",
+                                  f"pas de poussée dans le montage du programme "
+                                  f"{self.info.name}"))  # fmt: skip
 
     def set_gain_multipliers(self, **gains: float) -> None:
         """Geeros.py's multipliers: not read by this program."""

@@ -20,6 +20,7 @@ import numpy as np
 
 from geeros.control.base import Measurements, References
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 from geeros.params import ParameterSet
 from geeros.robot import (
     PROGRAM_PI,
@@ -144,8 +145,10 @@ class AngleProgram(LabCore):
     def start(self) -> None:
         if self.waiting:
             raise GeerosInputError(
-                "the angle program is still in its 5 s start-up wait; lift the robot after it"
-            )
+                tr("the angle program is still in its 5 s start-up wait; lift the robot after it",
+                   "le programme angle est encore dans ses 5 s d'attente de démarrage ; relevez "
+                   "le robot ensuite")
+            )  # fmt: skip
         self.sim.start()
 
     def push(self, force_N: float, duration_s: float, height_m: float | None = None,
