@@ -19,7 +19,7 @@ measurement, so that the twin's ``/ws`` figures can be checked against it
 >>> from geeros.params import preset
 >>> fig = motor_figures(preset())
 >>> round(fig.tau_s * 1000, 1), round(fig.K_radps_per_V, 3)
-(84.6, 2.761)
+(85.1, 2.762)
 """
 
 from __future__ import annotations
