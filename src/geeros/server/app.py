@@ -248,7 +248,8 @@ def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
         def done(f: Any) -> None:  # in the twin's thread: hand over refusals only
             exc = f.exception()
             if exc is not None:
-                loop.call_soon_threadsafe(client.warn, str(exc))
+                with contextlib.suppress(RuntimeError):  # the event loop is closing
+                    loop.call_soon_threadsafe(client.warn, str(exc))
 
         fut.add_done_callback(done)
 
