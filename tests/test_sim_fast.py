@@ -23,7 +23,7 @@ from geeros.params import preset
 from geeros.sim import fast
 from geeros.sim.actuators import ActuatorConfig
 from geeros.sim.disturbances import Payload, Push
-from geeros.sim.engine import SimConfig, simulate
+from geeros.sim.engine import SimConfig, Simulation, simulate
 from geeros.sim.references import Profile
 from geeros.sim.result import SimResult
 from geeros.sim.scenario import load_scenario
@@ -173,9 +173,10 @@ def test_inductance_variant_and_divergence():
 
 
 def test_lift_start_and_command_start():
-    # Lifted from -10 deg with a push past vertical: Geeros.py's level rule (signe_ax = -1
-    # at power-on) starts when ax = 9.81 thetames > 0, not at the first tick.
-    x0 = [0.0, 0.0, 0.0, 0.0, math.radians(-10.0), 0.0, 1.2, 0.0]
+    # Lifted from -10 deg with a push past vertical (2 rad/s carries the body to +4 deg;
+    # 1.2 rad/s stops short of it, at -6 deg): Geeros.py's level rule (signe_ax = -1 at
+    # power-on) starts when ax = 9.81 thetames > 0, not at the first tick.
+    x0 = [0.0, 0.0, 0.0, 0.0, math.radians(-10.0), 0.0, 2.0, 0.0]
     ref, _ = assert_same(SimConfig(duration=2.0, x0=x0, start="lift"))
     starts = [ev.t for ev in ref.events if ev.name == "start"]
     assert len(starts) == 1 and starts[0] > 0.0
@@ -223,9 +224,7 @@ def test_event_buffer_regrows(monkeypatch):
 def test_auto_uses_the_fast_path(monkeypatch):
     calls = []
     real = fast.run
-    monkeypatch.setattr(
-        fast, "run", lambda config, **kw: calls.append(config) or real(config, **kw)
-    )
+    monkeypatch.setattr(fast, "run", lambda sim, **kw: calls.append(sim) or real(sim, **kw))
     simulate(SimConfig(duration=0.2))
     assert len(calls) == 1
     simulate(SimConfig(duration=0.2, fast=False))
@@ -265,7 +264,7 @@ def test_supports_refuses_what_is_not_ported(changes, reason):
     with pytest.raises(GeerosInputError, match="fast=True"):
         simulate(config, fast=True)
     with pytest.raises(UnsupportedConfigError, match="cannot run"):
-        fast.run(config)
+        fast.run(Simulation(config))
 
 
 def test_supports_accepts_the_common_configuration():

@@ -326,17 +326,17 @@ def test_a_killed_or_interrupted_study_resumes_with_no_robot_lost_or_duplicated(
     assert_same_rows(columns(ref / "robots.parquet"), rows)
 
 
-def test_a_robots_noise_stream_is_child_k_of_the_seed_whatever_its_number():
-    # NoiseSource builds child K directly (SeedSequence(seed, spawn_key=(K,))); it must be
-    # the K-th child spawn() gives, or a study would not reproduce the batch engine's robots.
+def test_a_robots_noise_stream_is_its_own_whatever_its_number():
+    # NoiseSource gives robot K the stream keyed (seed, K) (geeros.sim.noise): robot K of a
+    # study draws what robot K of one large batch draws, constants and ticks.
     from geeros.sim.sensors import NoiseSource
 
-    children = np.random.SeedSequence(7).spawn(40)
+    whole = NoiseSource(7, 40)
     ids = np.array([39, 3, 17])
     src = NoiseSource(7, 3, ids)
-    for j, k in enumerate(ids):
-        g = np.random.Generator(np.random.PCG64(children[k]))
-        assert np.array_equal(src.bias[j], g.standard_normal(4))
+    np.testing.assert_array_equal(src.bias, whole.bias[ids])
+    for _ in range(3):
+        np.testing.assert_array_equal(src.next(), whole.next()[ids])
 
 
 def test_gains_and_payload_masses_batch_like_robots_alone_and_refused_inputs_are_invalid(tmp_path):

@@ -196,9 +196,11 @@ def yaw_rate_to_dashboard(radps: float) -> float:
 #: Field kinds of the compiled loop's structures: C type and ctypes name.
 FIELD_TYPES: Final[dict[str, tuple[str, str]]] = {
     "int": ("int64_t", "c_int64"),
+    "u64": ("uint64_t", "c_uint64"),
     "real": ("double", "c_double"),
     "ptr": ("const double *", "c_void_p"),
     "iptr": ("const int64_t *", "c_void_p"),
+    "uptr": ("const uint64_t *", "c_void_p"),
     "out": ("double *", "c_void_p"),
     "iout": ("int64_t *", "c_void_p"),
     "progress": ("void (*{name})(int64_t done, int64_t total)", "progress"),
@@ -216,7 +218,9 @@ FAST_CONFIG_FIELDS: Final = (
     *_fields("int", "equations", "0 exact, 1 the seed's"),
     *_fields("int", "i_R i_W i_a i_g n_p", "parameter indices (PARAMETER_NAMES)"),
     *_fields("real", "T h delay", "period, physics step, delay, s"),
-    *_fields("int", "jitter", "1: per-tick lateness e (K, n) given"),
+    *_fields("int", "jitter", "1: the program wakes late, e = jitter_s * u (noise stream)"),
+    *_fields("real", "jitter_s", "s"),
+    *_fields("u64", "seed", "noise streams: key (seed, robot id), sim/_philox.h"),
     *_fields(
         "int", "ideal enc_quant speed_window window enc_rel accel_contam lowpass quant", "sensors"
     ),
@@ -232,6 +236,39 @@ FAST_CONFIG_FIELDS: Final = (
     *_fields("real", "v_limit v_batt v_batt_floor discharge"),
     *_fields("real", "battery_read", "s between the program's battery reads, 0: every tick"),
     *_fields("int", "n_push n_load", "disturbances"),
+    *_fields("int", "threads", "batch driver: worker threads"),
+    *_fields(
+        "int",
+        "n_rec_signals rec_every n_rec_samples n_rec_robots",
+        "recording: chosen signals, every rec_every ticks, chosen robots",
+    ),
+    *_fields("real", "settle_threshold", "metrics: |theta| for settling, rad"),
+    *_fields("real", "t_disturb", "last push or payload event, s (-inf: none)"),
+    *_fields("real", "sat_limit", "command limit for the saturation time, V (inf: none)"),
+)
+
+#: Signals the compiled loop can record after the states, in its order (the engine's).
+FAST_SIGNALS: Final = (
+    "thetames", "gyro", "omega_RD", "omega_RG", "vx_meas", "xi_meas", "theta_est", "dt2",
+    "V_RD_cmd", "V_RG_cmd", "V_RD", "V_RG", "pwm_RD", "pwm_RG", "V_batt", "vxref", "xiref",
+    "running",
+)  # fmt: skip
+
+#: What the compiled loop reduces per robot as it runs (``metrics`` columns, in order);
+#: :meth:`geeros.sim.result.SimResult.metrics` turns them into the metrics.
+FAST_METRICS: Final = (
+    "max_tilt",  # largest |theta| since the first start (or t = 0 without one), rad
+    "t0",  # time of the first start, s (0 without one)
+    "t_ref",  # max(t0, t_disturb), s
+    "last_late",  # last t >= t_ref with |theta| > settle_threshold, s (NaN: none)
+    "speed_sq",  # sum over running ticks of (v_m - vxref)^2, in tick order
+    "yaw_sq",  # sum over running ticks of (xi - xiref)^2, in tick order
+    "run_count",  # running ticks
+    "peak_voltage",  # largest |V_RD|, |V_RG| applied, V
+    "sat_count",  # running ticks with a command at sat_limit or the PWM at full scale
+    "fall_time",  # time of the first fall event, s (NaN: none)
+    "final_x",  # x_m, y_m at the last tick, m
+    "final_y",
 )
 
 #: ``geeros_fast_arrays``: the NumPy buffers of one call (name, kind, comment).
@@ -247,8 +284,7 @@ FAST_ARRAYS_FIELDS: Final = (
     ("push_force", "ptr", "(n_push, n) N"),
     ("push_height", "ptr", "(n_push,) m, NaN: the body height a"),
     ("push_lateral", "ptr", "(n_push,) m"),
-    ("z", "ptr", "(ticks, n, 3) standard normals"),
-    ("e", "ptr", "(ticks, n) lateness, s (jitter only)"),
+    ("robot_ids", "uptr", "(n,) the robots' noise streams"),
     ("bias", "ptr", "(n,) gyro bias, rad/s"),
     ("offset", "ptr", "(n,) accelerometer zero-g offset, g"),
     ("reg_phase", "iptr", "(n,) physics step (mod reg_period) of the IMU latch"),
@@ -257,10 +293,13 @@ FAST_ARRAYS_FIELDS: Final = (
     ("xiref", "ptr", "(ticks,) rad/s"),
     ("gains", "ptr", "(n, 6) stock: GAIN_NAMES; state feedback: K_b[0..3] K_y[0..1]"),
     ("mult", "ptr", "(n, 4) MULTIPLIERS"),
-    ("hist", "out", "(n, window + 1, 2) scratch: encoder history"),
-    ("signals", "out", "(n_signals, ticks, n) output"),
-    ("events", "iout", "(capacity, 3) output: tick, robot, code"),
-    ("capacity", "int", ""),
+    ("rec_signal", "iptr", "(n_rec_signals,) recorded: index in states then FAST_SIGNALS"),
+    ("rec_slot", "iptr", "(n,) column of robot r in the recording, -1: not recorded"),
+    ("signals", "out", "(n_rec_signals, n_rec_samples, n_rec_robots) output"),
+    ("metrics", "out", "(n, GEEROS_N_METRICS) output: FAST_METRICS"),
+    ("events", "iout", "(n, capacity, 2) output per robot: tick, code"),
+    ("n_events", "iout", "(n,) output: events of each robot (may exceed capacity)"),
+    ("capacity", "int", "events room per robot"),
     ("status", "iout", "(n,) output: 0 ok, 1 fell, 2 diverged"),
     ("progress", "progress", "optional: called every progress_every robots"),
     ("progress_every", "int", ""),
@@ -303,7 +342,11 @@ def render_c_header() -> str:
         "GEEROS_ACCEL_ROUNDING": _c_float(10**ACCEL_ROUNDING_DECIMALS),
         "GEEROS_N_GAINS": str(len(GAIN_NAMES)),
         "GEEROS_N_MULTIPLIERS": str(len(MULTIPLIERS)),
+        "GEEROS_N_SIGNALS": str(len(FAST_SIGNALS)),
+        "GEEROS_N_METRICS": str(len(FAST_METRICS)),
     }
+    signals = ", ".join(f"SIG_{name.upper()}" for name in FAST_SIGNALS)
+    metrics = ", ".join(f"MET_{name.upper()}" for name in FAST_METRICS)
     lines = [
         f"/* {_BANNER} */",
         "#ifndef GEEROS_FASTLOOP_SPEC_H",
@@ -312,6 +355,10 @@ def render_c_header() -> str:
         "#include <stdint.h>",
         "",
         *(f"#define {k} {v}" for k, v in constants.items()),
+        "",
+        "/* FAST_SIGNALS and FAST_METRICS, in order */",
+        f"enum {{ {signals} }};",
+        f"enum {{ {metrics} }};",
         "",
         *_c_struct("geeros_fast_config", FAST_CONFIG_FIELDS),
         "",

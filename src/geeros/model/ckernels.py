@@ -38,14 +38,14 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "geeros"
 
 
-def _build(sources: Sequence[Path], target: Path) -> None:
+def _build(sources: Sequence[Path], target: Path, flags: Sequence[str] = ()) -> None:
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         raise OSError("no C compiler found (set $CC)")
 
     def compile_to(tmp: Path) -> None:
         subprocess.run(
-            [cc, *CFLAGS, "-o", str(tmp), *map(str, sources), "-lm"],
+            [cc, *CFLAGS, *flags, "-o", str(tmp), *map(str, sources), "-lm"],
             check=True,
             capture_output=True,
             text=True,
@@ -73,10 +73,13 @@ _RK4_ARGTYPES = [
 ]
 
 
-def build(sources: Sequence[Path], stem: str, headers: Sequence[Path] = ()) -> ctypes.CDLL:
+def build(sources: Sequence[Path], stem: str, headers: Sequence[Path] = (),
+          flags: Sequence[str] = ()) -> ctypes.CDLL:  # fmt: skip
     """Compile C ``sources`` into one shared library (cached by their hash) and load it.
 
-    ``headers`` are the files the sources include: they count in the hash.
+    ``headers`` are the files the sources include: they count in the hash. ``flags`` are
+    added to :data:`CFLAGS` (which keep ``-ffp-contract=off -fno-fast-math``, the IEEE
+    arithmetic as written, whatever the optimisation).
 
     Used for the kernels alone and, by :mod:`geeros.sim.fast`, for the kernels linked with
     the closed-loop port ``sim/_fastloop.c``.
@@ -87,10 +90,10 @@ def build(sources: Sequence[Path], stem: str, headers: Sequence[Path] = ()) -> c
         No compiler, a compiler error, or a library that cannot be loaded.
     """
     text = b"".join(Path(s).read_bytes() for s in (*sources, *headers))
-    digest = hashlib.sha256(text + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(text + " ".join((*CFLAGS, *flags)).encode()).hexdigest()[:16]
     target = cache_dir() / f"{stem}-{digest}.so"
     if not target.exists():
-        _build(sources, target)
+        _build(sources, target, flags)
     return ctypes.CDLL(str(target))
 
 

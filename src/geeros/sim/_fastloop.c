@@ -1,5 +1,6 @@
-/* The whole closed loop of geeros.sim.engine in C: sensors, the robot's program, actuators,
-   disturbances and the plant, for every tick and every robot of a batch in one call.
+/* The closed-loop engine in C: sensors, the robot's program, actuators, disturbances and
+   the plant, for every tick and every robot of a batch in one call (the batch driver,
+   geeros_fast_run: robots shared out among worker threads, pthreads).
 
    Why: the Python engine spends about 120 us of interpreter and NumPy overhead per 10 ms
    control tick, ten times the plant's RK4; this loop removes it (see geeros.sim.fast for
@@ -13,13 +14,20 @@
    nearbyint, np.minimum/np.maximum -> comparisons that propagate NaN like NumPy's.
    The physics is not re-typed: the plant derivative, the IMU kinematics and RK4 are the
    generated functions of model/_kernels.c, linked into the same library.
-   All randomness comes from Python (the noise streams are arrays drawn beforehand). */
+   Every random number comes from the robot's own counter-based stream (_philox.h, keyed by
+   the seed and the robot's id, block k for tick k), so a robot's run does not depend on
+   the batch, the chunk, the thread that runs it or the order the robots are taken in.
+   Results stream out: the metrics (FAST_METRICS) are reduced as the run goes, and only the
+   chosen signals of the chosen robots are written, every rec_every ticks. */
 
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "_fastloop_spec.h"
+#include "_philox.h"
 
 /* Generated kernels (model/_kernels.c): the exact model and the seed's equations. */
 typedef void (*rhs_fn)(const double *, const double *, const double *, const double *,
@@ -117,15 +125,37 @@ static void registers(const geeros_fast_config *c, double *acc, double *gyro) {
     if (c->accel_round) *acc = nearbyint(*acc * GEEROS_ACCEL_ROUNDING) / GEEROS_ACCEL_ROUNDING;
 }
 
-int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
+/* One event of robot r (its own slice of the output: no sharing between threads). */
+static void event(const geeros_fast_arrays *A, int64_t r, int64_t *count, int64_t k,
+                  int64_t code) {
+    if (*count < A->capacity) {
+        int64_t *ev = A->events + 2 * (r * A->capacity + *count);
+        ev[0] = k, ev[1] = code;
+    }
+    ++*count;
+}
+
+/* NaN-propagating running maximum (np.max's semantics). */
+static double nanmax(double m, double v) { return (isnan(m) || v > m || isnan(v)) ? v : m; }
+
+/* Robot r's whole run; hist is scratch room for its encoder window ((window + 1) x 2). */
+static void run_robot(const geeros_fast_config *c, const geeros_fast_arrays *A, int64_t r,
+                      double *hist) {
     const rhs_fn rhs = RHS[2 * c->equations + c->variant];
     const rk4_fn rk4 = RK4[2 * c->equations + c->variant];
     const int64_t n = c->n, nx = c->nx, K = c->ticks, W1 = c->window + 1;
     int64_t n_events = 0;
-    for (int64_t r = 0; r < n; ++r) {
+    {
         double x[16], xn[16], dx[16], u[2] = {0.0, 0.0}, imu[5];
         memcpy(x, A->x0 + r * nx, (size_t)nx * sizeof(double));
-        double *hist = A->hist + r * W1 * 2;
+        const uint64_t id = A->robot_ids[r];
+        const int64_t slot = A->rec_slot[r];
+        const int need_noise = !c->ideal || c->jitter;
+        /* Streamed metrics (FAST_METRICS) */
+        double mt = -INFINITY, t0 = 0.0, t_ref = (c->t_disturb > 0.0) ? c->t_disturb : 0.0;
+        double last_late = NAN, speed_sq = 0.0, yaw_sq = 0.0, peak = -INFINITY;
+        double fall_time = NAN;
+        int64_t have_t0 = 0, run_count = 0, sat_count = 0;
         int64_t k_hist = 0, have_hist = 0, have_start = 0;
         double fa = 0.0, fg = 0.0, e_prev = 0.0, theta_est = 0.0;
         double ra = 0.0, rg = 0.0, na = 0.0, ng = 0.0, aD = 0.0, aG = 0.0;
@@ -161,8 +191,9 @@ int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A
                 for (int i = 0; i < 3; ++i) w[i] = have_w ? w[i] + q[i] : q[i];
                 have_w = 1;
             }
-            /* Sensors.measure */
-            const double *z = A->z + (k * n + r) * 3;
+            /* Sensors.measure: this tick's numbers of the robot's stream */
+            double z[3] = {0.0, 0.0, 0.0};
+            if (need_noise) geeros_noise_tick(c->seed, id, (uint64_t)k, z);
             /* The wheel angles (theta_m, psi measurements) are not needed: no ported law
                uses them and they are not recorded. */
             double spd_D, spd_G, acc, gyro;
@@ -255,7 +286,7 @@ int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A
             /* Timing: dt2 = T + e - e_prev */
             double dt2 = c->T, e = 0.0;
             if (c->jitter) {
-                e = A->e[k * n + r];
+                e = c->jitter_s * z[2];
                 dt2 = c->T + e - e_prev;
                 e_prev = e;
             }
@@ -353,29 +384,56 @@ int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A
             }
             /* Events of the program */
             if (started) {
-                if (n_events < A->capacity) {
-                    int64_t *ev = A->events + 3 * n_events;
-                    ev[0] = k, ev[1] = r, ev[2] = EV_START;
-                }
-                ++n_events;
+                event(A, r, &n_events, k, EV_START);
                 if (status == ST_FELL && !frozen) status = ST_OK;
+                if (!have_t0) { /* the metrics count from the first start */
+                    have_t0 = 1;
+                    t0 = t;
+                    t_ref = (c->t_disturb > t0) ? c->t_disturb : t0;
+                    mt = -INFINITY;
+                    last_late = NAN;
+                }
             }
             if (fell) {
-                if (n_events < A->capacity) {
-                    int64_t *ev = A->events + 3 * n_events;
-                    ev[0] = k, ev[1] = r, ev[2] = EV_FALL;
-                }
-                ++n_events;
+                event(A, r, &n_events, k, EV_FALL);
                 status = ST_FELL;
+                if (isnan(fall_time)) fall_time = t;
             }
-            /* Record (signal order of geeros.sim.fast.SIGNALS) */
-            double *out = A->signals + k * n + r;
-            const int64_t stride = K * n;
-            for (int64_t i = 0; i < nx; ++i) out[i * stride] = x[i];
-            const double rec[18] = {thetames, gyro, spd_D, spd_G, vx_en, xi_en, theta_est, dt2,
-                                    Vc0, Vc1, ap0, ap1, pwm0, pwm1, vb, vxref, xiref,
-                                    (double)running};
-            for (int64_t i = 0; i < 18; ++i) out[(nx + i) * stride] = rec[i];
+            /* Metrics (SimResult.metrics' definitions, reduced in tick order) */
+            {
+                const double tilt = fabs(x[4]);
+                mt = nanmax(mt, tilt);
+                if (t >= t_ref && tilt > c->settle_threshold) last_late = t;
+                peak = nanmax(nanmax(peak, fabs(ap0)), fabs(ap1));
+                if (running) {
+                    const double ev = x[5] - vxref, ex = x[7] - xiref;
+                    speed_sq = speed_sq + ev * ev;
+                    yaw_sq = yaw_sq + ex * ex;
+                    ++run_count;
+                    if (fabs(Vc0) >= c->sat_limit || fabs(Vc1) >= c->sat_limit ||
+                        fabs(pwm0) >= GEEROS_PWM_FULL_SCALE || fabs(pwm1) >= GEEROS_PWM_FULL_SCALE)
+                        ++sat_count;
+                }
+            }
+            /* Record: the chosen signals (states, then FAST_SIGNALS), every rec_every ticks */
+            if (slot >= 0 && k % c->rec_every == 0) {
+                double all[16 + GEEROS_N_SIGNALS];
+                for (int64_t i = 0; i < nx; ++i) all[i] = x[i];
+                double *rec = all + nx;
+                rec[SIG_THETAMES] = thetames, rec[SIG_GYRO] = gyro, rec[SIG_OMEGA_RD] = spd_D;
+                rec[SIG_OMEGA_RG] = spd_G, rec[SIG_VX_MEAS] = vx_en, rec[SIG_XI_MEAS] = xi_en;
+                rec[SIG_THETA_EST] = theta_est, rec[SIG_DT2] = dt2, rec[SIG_V_RD_CMD] = Vc0;
+                rec[SIG_V_RG_CMD] = Vc1, rec[SIG_V_RD] = ap0, rec[SIG_V_RG] = ap1;
+                rec[SIG_PWM_RD] = pwm0, rec[SIG_PWM_RG] = pwm1, rec[SIG_V_BATT] = vb;
+                rec[SIG_VXREF] = vxref, rec[SIG_XIREF] = xiref, rec[SIG_RUNNING] = (double)running;
+                const int64_t j = k / c->rec_every, S = c->n_rec_samples, NR = c->n_rec_robots;
+                for (int64_t i = 0; i < c->n_rec_signals; ++i)
+                    A->signals[(i * S + j) * NR + slot] = all[A->rec_signal[i]];
+            }
+            if (k == K - 1) {
+                A->metrics[r * GEEROS_N_METRICS + MET_FINAL_X] = x[0];
+                A->metrics[r * GEEROS_N_METRICS + MET_FINAL_Y] = x[1];
+            }
             /* Integrate the period (zero-order hold; previous command for the latency) */
             const double ua[2] = {ap0, ap1};
             if (c->substeps) {
@@ -428,21 +486,14 @@ int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A
                 if (bad) {
                     frozen = 1;
                     status = ST_DIVERGED;
-                    if (n_events < A->capacity) {
-                        int64_t *ev = A->events + 3 * n_events;
-                        ev[0] = k, ev[1] = r, ev[2] = EV_DIVERGED;
-                    }
-                    ++n_events;
+                    event(A, r, &n_events, k, EV_DIVERGED);
                 } else {
                     memcpy(x, xn, (size_t)nx * sizeof(double));
                     if (fabs(x[4]) >= c->fall_angle) {
                         frozen = 1;
                         if (status != ST_FELL) {
-                            if (n_events < A->capacity) {
-                                int64_t *ev = A->events + 3 * n_events;
-                                ev[0] = k, ev[1] = r, ev[2] = EV_GROUND;
-                            }
-                            ++n_events;
+                            event(A, r, &n_events, k, EV_GROUND);
+                            if (isnan(fall_time)) fall_time = (double)k * c->T + c->T;
                         }
                         status = ST_FELL;
                         /* lying at rest on the floor; the impact stops the program */
@@ -465,8 +516,58 @@ int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A
             u[1] = ap1;
         }
         A->status[r] = status;
-        if (A->progress && ((r + 1) % A->progress_every == 0 || r + 1 == n))
-            A->progress(r + 1, n);
+        A->n_events[r] = n_events;
+        double *met = A->metrics + r * GEEROS_N_METRICS;
+        met[MET_MAX_TILT] = mt, met[MET_T0] = t0, met[MET_T_REF] = t_ref;
+        met[MET_LAST_LATE] = last_late, met[MET_SPEED_SQ] = speed_sq, met[MET_YAW_SQ] = yaw_sq;
+        met[MET_RUN_COUNT] = (double)run_count, met[MET_PEAK_VOLTAGE] = peak;
+        met[MET_SAT_COUNT] = (double)sat_count, met[MET_FALL_TIME] = fall_time;
     }
-    return n_events;
+    (void)n;
+}
+
+/* The batch driver's shared state: the next robot to take, robots done. */
+typedef struct {
+    const geeros_fast_config *c;
+    const geeros_fast_arrays *A;
+    int64_t next, done, failed;
+} batch;
+
+/* A worker: takes robots one at a time until none is left (any order gives the same
+   results: each robot's run depends on its own inputs and stream only). */
+static void *worker(void *arg) {
+    batch *b = (batch *)arg;
+    const int64_t n = b->c->n;
+    double *hist = malloc((size_t)(b->c->window + 1) * 2 * sizeof(double));
+    if (hist == NULL) {
+        __atomic_store_n(&b->failed, 1, __ATOMIC_SEQ_CST);
+        return NULL;
+    }
+    for (;;) {
+        const int64_t r = __atomic_fetch_add(&b->next, 1, __ATOMIC_SEQ_CST);
+        if (r >= n) break;
+        run_robot(b->c, b->A, r, hist);
+        const int64_t done = __atomic_add_fetch(&b->done, 1, __ATOMIC_SEQ_CST);
+        if (b->A->progress && (done % b->A->progress_every == 0 || done == n))
+            b->A->progress(done, n);
+    }
+    free(hist);
+    return NULL;
+}
+
+/* Runs every robot on c->threads threads (the calling one included). Returns 0, or -1 if
+   memory or a thread could not be had (nothing is then guaranteed about the outputs). */
+int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
+    batch b = {c, A, 0, 0, 0};
+    int64_t extra = (c->threads > 1 ? c->threads : 1) - 1;
+    if (extra > c->n - 1) extra = c->n > 1 ? c->n - 1 : 0;
+    pthread_t *ids = extra ? malloc((size_t)extra * sizeof(pthread_t)) : NULL;
+    if (extra && ids == NULL) extra = 0;
+    int64_t started = 0;
+    for (; started < extra; ++started)
+        if (pthread_create(&ids[started], NULL, worker, &b) != 0) break;
+    worker(&b);
+    for (int64_t i = 0; i < started; ++i) pthread_join(ids[i], NULL);
+    free(ids);
+    return (b.done != c->n) ? -1 : 0;
 }

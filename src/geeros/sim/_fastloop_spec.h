@@ -10,6 +10,12 @@
 #define GEEROS_ACCEL_ROUNDING 1000.0
 #define GEEROS_N_GAINS 6
 #define GEEROS_N_MULTIPLIERS 4
+#define GEEROS_N_SIGNALS 18
+#define GEEROS_N_METRICS 12
+
+/* FAST_SIGNALS and FAST_METRICS, in order */
+enum { SIG_THETAMES, SIG_GYRO, SIG_OMEGA_RD, SIG_OMEGA_RG, SIG_VX_MEAS, SIG_XI_MEAS, SIG_THETA_EST, SIG_DT2, SIG_V_RD_CMD, SIG_V_RG_CMD, SIG_V_RD, SIG_V_RG, SIG_PWM_RD, SIG_PWM_RG, SIG_V_BATT, SIG_VXREF, SIG_XIREF, SIG_RUNNING };
+enum { MET_MAX_TILT, MET_T0, MET_T_REF, MET_LAST_LATE, MET_SPEED_SQ, MET_YAW_SQ, MET_RUN_COUNT, MET_PEAK_VOLTAGE, MET_SAT_COUNT, MET_FALL_TIME, MET_FINAL_X, MET_FINAL_Y };
 
 typedef struct {
     int64_t n; /* robots, states, ticks, physics steps per tick */
@@ -26,7 +32,9 @@ typedef struct {
     double T; /* period, physics step, delay, s */
     double h;
     double delay;
-    int64_t jitter; /* 1: per-tick lateness e (K, n) given */
+    int64_t jitter; /* 1: the program wakes late, e = jitter_s * u (noise stream) */
+    double jitter_s; /* s */
+    uint64_t seed; /* noise streams: key (seed, robot id), sim/_philox.h */
     int64_t ideal; /* sensors */
     int64_t enc_quant;
     int64_t speed_window;
@@ -69,6 +77,14 @@ typedef struct {
     double battery_read; /* s between the program's battery reads, 0: every tick */
     int64_t n_push; /* disturbances */
     int64_t n_load;
+    int64_t threads; /* batch driver: worker threads */
+    int64_t n_rec_signals; /* recording: chosen signals, every rec_every ticks, chosen robots */
+    int64_t rec_every;
+    int64_t n_rec_samples;
+    int64_t n_rec_robots;
+    double settle_threshold; /* metrics: |theta| for settling, rad */
+    double t_disturb; /* last push or payload event, s (-inf: none) */
+    double sat_limit; /* command limit for the saturation time, V (inf: none) */
 } geeros_fast_config;
 
 typedef struct {
@@ -83,8 +99,7 @@ typedef struct {
     const double *push_force; /* (n_push, n) N */
     const double *push_height; /* (n_push,) m, NaN: the body height a */
     const double *push_lateral; /* (n_push,) m */
-    const double *z; /* (ticks, n, 3) standard normals */
-    const double *e; /* (ticks, n) lateness, s (jitter only) */
+    const uint64_t *robot_ids; /* (n,) the robots' noise streams */
     const double *bias; /* (n,) gyro bias, rad/s */
     const double *offset; /* (n,) accelerometer zero-g offset, g */
     const int64_t *reg_phase; /* (n,) physics step (mod reg_period) of the IMU latch */
@@ -93,10 +108,13 @@ typedef struct {
     const double *xiref; /* (ticks,) rad/s */
     const double *gains; /* (n, 6) stock: GAIN_NAMES; state feedback: K_b[0..3] K_y[0..1] */
     const double *mult; /* (n, 4) MULTIPLIERS */
-    double *hist; /* (n, window + 1, 2) scratch: encoder history */
-    double *signals; /* (n_signals, ticks, n) output */
-    int64_t *events; /* (capacity, 3) output: tick, robot, code */
-    int64_t capacity;
+    const int64_t *rec_signal; /* (n_rec_signals,) recorded: index in states then FAST_SIGNALS */
+    const int64_t *rec_slot; /* (n,) column of robot r in the recording, -1: not recorded */
+    double *signals; /* (n_rec_signals, n_rec_samples, n_rec_robots) output */
+    double *metrics; /* (n, GEEROS_N_METRICS) output: FAST_METRICS */
+    int64_t *events; /* (n, capacity, 2) output per robot: tick, code */
+    int64_t *n_events; /* (n,) output: events of each robot (may exceed capacity) */
+    int64_t capacity; /* events room per robot */
     int64_t *status; /* (n,) output: 0 ok, 1 fell, 2 diverged */
     void (*progress)(int64_t done, int64_t total); /* optional: called every progress_every robots */
     int64_t progress_every;

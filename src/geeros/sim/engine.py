@@ -19,8 +19,9 @@ command takes effect, so that every robot of a batch shares one time axis.
 
 Batch: every quantity carries the robot index on its leading axis; parameters, initial
 states, gains, multipliers and disturbance sizes may differ per robot. Noise comes from
-one generator per robot (``SeedSequence(seed).spawn(N)``), so a batch gives the same
-signals as one-by-one runs. A robot whose state becomes non-finite is frozen with status
+one counter-based stream per robot (:mod:`geeros.sim.noise`: Philox keyed by the seed and
+the robot's id, in C), so a batch gives the same signals as one-by-one runs.
+A robot whose state becomes non-finite is frozen with status
 ``"diverged"``. One that reaches the ground (``|theta| >= fall_angle``, 90 deg) lies on
 it: the body rests at ``+-fall_angle`` with every rate zero (and the motor currents), its
 sensors read a body at rest (the accelerometer gravity alone, about ``+1 g`` on its face,
@@ -30,9 +31,11 @@ its ``|thetames| >= 1 g`` test would (``signe_ax`` from the side it lies on), so
 start rule does not fire on the ground. The others
 continue. :meth:`Simulation.start` lifts a lying robot upright and starts it.
 
-Two implementations of :func:`simulate`: this module's Python step code is the reference
-(and :class:`Simulation`, stepped by the real-time twin, is always it); whole runs go by
-default (``fast="auto"``) through :mod:`geeros.sim.fast`, the same loop compiled
+Two implementations of :func:`simulate`: this module's Python step code is the test
+oracle (and :class:`Simulation`, stepped by the real-time twin, is still it); whole runs go
+by default (``fast="auto"``) through :mod:`geeros.sim.fast`, the engine compiled (its batch
+driver shares the robots among threads on every core; it streams the metrics and keeps
+only the signals :class:`~geeros.sim.result.Record` asks for)
 (``sim/_fastloop.c`` linked with the generated ``model/_kernels.c``), whenever it supports
 the configuration (stock or state-feedback controller, complementary filter, fixed-step
 RK4; custom Python controllers, the Kalman filter and the adaptive solver stay here).
@@ -74,10 +77,11 @@ from geeros.model.numeric import (
     states_of,
 )
 from geeros.params import PARAMETER_NAMES, ParameterSet, preset
+from geeros.sim import fast as fastloop
 from geeros.sim.actuators import ActuatorConfig, Actuators
 from geeros.sim.disturbances import Payload, Push, disturbance_forces
 from geeros.sim.references import CommandTimeout, Profile
-from geeros.sim.result import SIGNAL_UNITS, Event, SimResult
+from geeros.sim.result import SIGNAL_UNITS, Event, Record, SimResult, run_meta
 from geeros.sim.sensors import NoiseSource, SensorConfig, Sensors
 
 _ZERO_W = np.zeros((1, 3))
@@ -160,6 +164,9 @@ class SimConfig:
         configuration (``"auto"``). The results are the same.
     method, rtol, atol : str, float, float
         ``solve_ivp``'s method and tolerances for ``solver="adaptive"``.
+        record : Record
+        Which signals :func:`simulate` keeps (:class:`geeros.sim.result.Record`: signals,
+        robots, every n-th tick); the metrics are computed either way (streamed).
     """
 
     params: ParameterSet | Sequence[ParameterSet] = field(default_factory=preset)
@@ -196,6 +203,7 @@ class SimConfig:
     backend: Backend = "auto"
     name: str = "custom"
     fast: bool | Literal["auto"] = "auto"
+    record: Record = field(default_factory=Record)
 
     def __post_init__(self) -> None:
         # Refuse a bad field where it is set (the key named), not when a Simulation is built.
@@ -217,6 +225,10 @@ class SimConfig:
         check.string(self.name, "name")
         if self.fast not in ("auto", True, False):
             check.fail("fast", f"fast = {self.fast!r} must be 'auto', True or False")
+        if isinstance(self.record, Mapping):
+            object.__setattr__(self, "record", Record(**self.record))
+        if not isinstance(self.record, Record):
+            check.fail("record", f"record = {self.record!r} must be a Record")
         _timing(self)
 
     def with_overrides(self, **changes: Any) -> SimConfig:
@@ -713,7 +725,7 @@ class Simulation:
         r = self.sensors.measure(x, imu)
         # Timing: lateness e_k of this tick, measured period dt2
         if c.jitter > 0:
-            e = c.jitter * NoiseSource.uniform(self.noise._block[:, self.noise._k - 1, 2])
+            e = c.jitter * self.noise.last_uniform()
             dt2: np.ndarray | float = T + e - self._e_prev
             self._e_prev = e
         else:
@@ -940,23 +952,14 @@ class Simulation:
 
 
 def result_meta(c: SimConfig) -> dict[str, Any]:
-    """What a :class:`SimResult` records of its configuration.
+    """What a :class:`SimResult` records of its configuration (:func:`run_meta`).
 
     Parameters
     ----------
     c : SimConfig
         The run's configuration.
     """
-    ctrl = (
-        c.controller if isinstance(c.controller, str) else getattr(c.controller, "name", "custom")
-    )
-    return {
-        "name": c.name, "seed": c.seed, "controller": ctrl, "estimator": c.estimator,
-        "variant": c.variant, "equations": c.equations, "control_dt": c.control_dt,
-        "physics_dt": c.physics_dt, "solver": c.solver, "duration": c.duration,
-        "v_limit": c.actuators.v_limit if c.actuators.limit else None,
-        "ideal_sensors": c.sensors.ideal, "start": c.start,
-    }  # fmt: skip
+    return run_meta(c)
 
 
 def simulate(config: SimConfig | Any, n: int | None = None,
@@ -1000,11 +1003,9 @@ def simulate(config: SimConfig | Any, n: int | None = None,
     if mode not in ("auto", True, False):
         raise GeerosInputError(f"fast = {mode!r}: use 'auto', True or False")
     if mode is not False:
-        from geeros.sim import fast as fastloop
-
         why = fastloop.supports(config)
         if why:
-            return fastloop.run(config, progress=progress)
+            return fastloop.run(Simulation(config), progress=progress)
         if mode is True:
             raise GeerosInputError(f"fast=True: {why.reason}")
     sim = Simulation(config)
@@ -1024,7 +1025,7 @@ def simulate(config: SimConfig | Any, n: int | None = None,
     if progress is not None:
         progress(1.0)
     c = sim.config
-    return SimResult(
+    full = SimResult(
         t=np.arange(K) * c.control_dt,
         signals=data,
         units={k: SIGNAL_UNITS.get(k, "") for k in names},
@@ -1032,4 +1033,21 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         status=np.array([str(s) for s in sim.status]),
         params=sim.params_list,
         meta=result_meta(c),
+    )
+    return _recorded(full, c.record)
+
+
+def _recorded(full: SimResult, record: Record) -> SimResult:
+    """``full`` reduced to what ``record`` keeps, its metrics computed before (streamed)."""
+    kept = record.names(list(full.signals))
+    columns = record.columns(full.n)
+    every = int(record.every)
+    samples = kept and columns.size
+    return replace(
+        full,
+        t=full.t[::every] if samples else np.zeros(0),
+        signals={k: full.signals[k][::every][:, columns] for k in kept} if samples else {},
+        units={k: full.units[k] for k in kept} if samples else {},
+        streamed=full.signal_metrics(),
+        columns=None if record.robots is None else columns,
     )

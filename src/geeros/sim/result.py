@@ -20,6 +20,12 @@ Metric definitions (per robot, :meth:`SimResult.metrics`):
 ``fell``               whether the robot fell (program's stop-on-fall or on the ground)
 ``fall_time_s``        time of the first ``fall`` event, s (``nan`` if none)
 ====================== =====================================================================
+
+RMS errors are sums of squares in tick order (a sequential sum), the order in which the
+compiled engine reduces them as it runs: a result keeps those streamed reductions
+(``SimResult.streamed``, :data:`geeros.robot.FAST_METRICS`), so its metrics exist even when
+no signal was recorded (:class:`Record`), and equal those computed from the signals
+(``tests/test_streaming.py``).
 """
 
 from __future__ import annotations
@@ -34,6 +40,9 @@ import numpy as np
 
 from geeros.fileio import atomic_write
 
+#: The tilt above which a robot is not yet settled, deg (``settling_time_s``).
+SETTLE_DEG = 1.0
+
 #: Units of the signals the engine records (model conventions, SI unless stated).
 SIGNAL_UNITS: dict[str, str] = {
     "x_m": "m", "y_m": "m", "psi": "rad", "theta_m": "rad", "theta": "rad", "v_m": "m/s",
@@ -44,6 +53,131 @@ SIGNAL_UNITS: dict[str, str] = {
     "pwm_RD": "counts", "pwm_RG": "counts", "V_batt": "V",
     "vxref": "m/s", "xiref": "rad/s", "running": "1",
 }  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Record:
+    """Which signals a run keeps: memory grows with the robots, not robots x time.
+
+    Parameters
+    ----------
+    signals : tuple of str, optional
+        Signal names (states and :data:`SIGNAL_UNITS`); ``None``: every signal; ``()``:
+        none (the metrics are still computed, as the run goes).
+    robots : tuple of int, optional
+        Batch positions of the robots whose signals are kept (``None``: all).
+    every : int
+        Keep every ``every``-th control tick (from tick 0).
+
+    Examples
+    --------
+    >>> Record(signals=("theta",), robots=(0,), every=10).every
+    10
+    """
+
+    signals: tuple[str, ...] | None = None
+    robots: tuple[int, ...] | None = None
+    every: int = 1
+
+    def __post_init__(self) -> None:
+        from geeros import validation as check
+
+        check.integer(self.every, "record.every", low=1)
+        if self.signals is not None:
+            if isinstance(self.signals, str) or not all(isinstance(x, str) for x in self.signals):
+                check.fail("record.signals", "record.signals must be a sequence of signal names")
+            unknown = sorted(set(self.signals) - set(SIGNAL_UNITS))
+            if unknown:
+                check.fail("record.signals", f"record.signals: unknown signal(s) {unknown}; "
+                           f"known: {sorted(SIGNAL_UNITS)}")  # fmt: skip
+            object.__setattr__(self, "signals", tuple(self.signals))
+        if self.robots is not None:
+            robots = tuple(check.integer(r, "record.robots", low=0) for r in self.robots)
+            object.__setattr__(self, "robots", robots)
+
+    def names(self, available: list[str]) -> list[str]:
+        """The recorded names among ``available`` (in that order)."""
+        if self.signals is None:
+            return list(available)
+        return [name for name in available if name in self.signals]
+
+    def columns(self, n: int) -> np.ndarray:
+        """The batch positions recorded, for a batch of ``n`` (refused if out of range)."""
+        if self.robots is None:
+            return np.arange(n)
+        bad = [r for r in self.robots if r >= n]
+        if bad:
+            from geeros import validation as check
+
+            check.fail("record.robots", f"record.robots {bad} out of range for {n} robot(s)")
+        return np.array(sorted(set(self.robots)), dtype=int)
+
+
+def run_meta(c: Any) -> dict[str, Any]:
+    """What a :class:`SimResult` records of its configuration (a SimConfig).
+
+    Parameters
+    ----------
+    c : SimConfig
+        The run's configuration.
+    """
+    ctrl = (
+        c.controller if isinstance(c.controller, str) else getattr(c.controller, "name", "custom")
+    )
+    return {
+        "name": c.name, "seed": c.seed, "controller": ctrl, "estimator": c.estimator,
+        "variant": c.variant, "equations": c.equations, "control_dt": c.control_dt,
+        "physics_dt": c.physics_dt, "solver": c.solver, "duration": c.duration,
+        "v_limit": c.actuators.v_limit if c.actuators.limit else None,
+        "ideal_sensors": c.sensors.ideal, "start": c.start,
+    }  # fmt: skip
+
+
+def streamed_metrics(rows: np.ndarray, status: np.ndarray, dt: float) -> list[dict[str, Any]]:
+    """:meth:`SimResult.metrics` from the reductions of :data:`geeros.robot.FAST_METRICS`.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (N, len(FAST_METRICS))
+        The reductions of each robot.
+    status : ndarray of str, shape (N,)
+        Final status (``fell`` counts as a fall).
+    dt : float
+        Control period, s.
+    """
+    from geeros.robot import FAST_METRICS
+
+    col = {name: j for j, name in enumerate(FAST_METRICS)}
+    out = []
+    for i, m in enumerate(np.asarray(rows, float)):
+        fall = m[col["fall_time"]]
+        fell = not math.isnan(fall) or status[i] == "fell"
+        last = m[col["last_late"]]
+        if fell:
+            settling = float("nan")
+        elif not math.isnan(last):
+            settling = float(last - m[col["t_ref"]])
+        else:
+            settling = 0.0
+        count = int(m[col["run_count"]])
+        if count:
+            speed_rms = float(np.sqrt(m[col["speed_sq"]] / count))
+            yaw_rms = float(np.sqrt(m[col["yaw_sq"]] / count))
+        else:
+            speed_rms = yaw_rms = float("nan")
+        out.append({
+            "max_tilt_deg": float(np.degrees(m[col["max_tilt"]])),
+            "settling_time_s": settling,
+            "speed_rms_error": speed_rms,
+            "yaw_rate_rms_error": yaw_rms,
+            "peak_voltage": float(m[col["peak_voltage"]]),
+            "saturation_time_s": float(int(m[col["sat_count"]]) * dt),
+            "fell": fell,
+            "fall_time_s": float(fall),
+            "final_x_m": float(m[col["final_x"]]),
+            "final_y_m": float(m[col["final_y"]]),
+        })  # fmt: skip
+    return out
 
 
 @dataclass(frozen=True)
@@ -88,6 +222,12 @@ class SimResult:
         The :class:`~geeros.params.ParameterSet` of each robot (before payloads).
     meta : dict
         Configuration summary (scenario name, seed, controller, periods...).
+    streamed : list of dict, optional
+        Each robot's metrics as reduced during the run (:func:`streamed_metrics`), what
+        :meth:`metrics` gives when the signals were not all kept.
+    columns : ndarray of int, optional
+        The batch positions of the signals' columns when only some robots were recorded
+        (:class:`Record`); ``None``: every robot, in order.
     """
 
     t: np.ndarray
@@ -97,11 +237,18 @@ class SimResult:
     status: np.ndarray
     params: list[Any] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    streamed: list[dict[str, Any]] | None = None
+    columns: np.ndarray | None = None
 
     @property
     def n(self) -> int:
         """Number of robots."""
         return int(self.status.shape[0])
+
+    @property
+    def recorded(self) -> np.ndarray:
+        """The batch positions of the signals' columns (every robot unless :class:`Record`)."""
+        return np.arange(self.n) if self.columns is None else np.asarray(self.columns)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -199,11 +346,12 @@ class SimResult:
         names = self._check_signals(signals)
         import pandas as pd
 
-        n_s, N = len(self.t), self.n
+        robots = self.recorded
+        n_s, N = len(self.t), len(robots)
         units = {"t": "s"}
         if layout == "long":
             cols: dict[str, np.ndarray] = {"t": np.tile(self.t, N),
-                                           "robot": np.repeat(np.arange(N), n_s)}  # fmt: skip
+                                           "robot": np.repeat(robots, n_s)}  # fmt: skip
             units["robot"] = "1"
             for name in names:
                 cols[name] = np.asarray(self.signals[name]).T.reshape(-1)
@@ -211,8 +359,8 @@ class SimResult:
         else:
             cols = {"t": np.asarray(self.t)}
             for name in names:
-                for i in range(N):
-                    cols[f"{name}[{i}]"] = np.asarray(self.signals[name])[:, i]
+                for j, i in enumerate(robots):
+                    cols[f"{name}[{i}]"] = np.asarray(self.signals[name])[:, j]
                     units[f"{name}[{i}]"] = self.units.get(name, "")
         df = pd.DataFrame(cols)
         df.attrs["units"] = units
@@ -255,8 +403,8 @@ class SimResult:
         }  # fmt: skip
         coords = {
             "time": ("time", np.asarray(self.t), {"units": "s"}),
-            "robot": ("robot", np.arange(self.n)),
-            "status": ("robot", np.asarray([str(s) for s in self.status])),
+            "robot": ("robot", self.recorded),
+            "status": ("robot", np.asarray([str(s) for s in self.status[self.recorded]])),
         }
         attrs = {k: (v if isinstance(v, str | int | float) and not isinstance(v, bool) else str(v))
                  for k, v in self.meta.items()}  # fmt: skip
@@ -297,14 +445,19 @@ class SimResult:
         if not -self.n <= i < self.n:
             raise IndexError(f"robot {i} out of range for a batch of {self.n}")
         i %= self.n
+        hits = np.flatnonzero(self.recorded == i)
+        if self.signals and not hits.size:
+            raise IndexError(f"robot {i}'s signals were not recorded (record.robots)")
+        j = int(hits[0]) if hits.size else 0
         return SimResult(
             t=self.t,
-            signals={k: v[:, i : i + 1].copy() for k, v in self.signals.items()},
+            signals={k: v[:, j : j + 1].copy() for k, v in self.signals.items()},
             units=dict(self.units),
             events=[Event(e.t, 0, e.name, e.detail) for e in self.events if e.robot == i],
             status=self.status[i : i + 1].copy(),
             params=self.params[i : i + 1] if len(self.params) == self.n else list(self.params),
             meta={**self.meta, "robot": i},
+            streamed=None if self.streamed is None else [dict(self.streamed[i])],
         )
 
     def events_named(self, name: str, robot: int | None = None) -> list[Event]:
@@ -322,12 +475,42 @@ class SimResult:
     def metrics(self, v_limit: float | None = None) -> list[dict[str, Any]]:
         """Summary metrics per robot (definitions in the module docstring).
 
+        The streamed reductions when the run kept them (equal to those computed from the
+        signals), else computed from the signals. Besides the table's metrics: the final
+        position ``final_x_m``, ``final_y_m`` (m).
+
         Parameters
         ----------
         v_limit : float, optional
             Voltage command limit for the saturation time, V (default: ``meta["v_limit"]``,
             ``None`` there when the run applies no clip, as Geeros.py: then only the PWM's
-            saturation at +-400 counts).
+            saturation at +-400 counts). Another limit than the run's needs every signal.
+
+        Raises
+        ------
+        GeerosInputError
+            Another ``v_limit`` than the run's on a result that kept only some signals.
+        """
+        same_limit = v_limit is None or v_limit == self.meta.get("v_limit")
+        if self.streamed is not None and same_limit:
+            return [dict(row) for row in self.streamed]
+        needed = {"theta", "running", "v_m", "vxref", "xi", "xiref", "V_RD", "V_RG",
+                  "V_RD_cmd", "V_RG_cmd", "pwm_RD", "pwm_RG", "x_m", "y_m"}  # fmt: skip
+        if self.columns is not None or not needed <= set(self.signals):
+            from geeros.errors import GeerosInputError
+
+            raise GeerosInputError(
+                "metrics with another v_limit need every signal of every robot recorded"
+            )
+        return self.signal_metrics(v_limit)
+
+    def signal_metrics(self, v_limit: float | None = None) -> list[dict[str, Any]]:
+        """:meth:`metrics` computed from the recorded signals (every tick, every robot).
+
+        Parameters
+        ----------
+        v_limit : float, optional
+            As in :meth:`metrics`.
         """
         given = v_limit if v_limit is not None else self.meta.get("v_limit")
         lim = float(given) if given is not None else math.inf
@@ -347,7 +530,7 @@ class SimResult:
                 e.t for e in self.events if e.robot == i and e.name in ("push", "payload")
             ]
             t_ref = max([t0, *disturbances])
-            late = (self.t >= t_ref) & (tilt > np.radians(1.0))
+            late = (self.t >= t_ref) & (tilt > np.radians(SETTLE_DEG))
             if fell:
                 settling = float("nan")
             elif late.any():
@@ -358,7 +541,9 @@ class SimResult:
             if run.any():
                 ev = self.signals["v_m"][run, i] - self.signals["vxref"][run, i]
                 ex = self.signals["xi"][run, i] - self.signals["xiref"][run, i]
-                speed_rms, yaw_rms = float(np.sqrt(np.mean(ev**2))), float(np.sqrt(np.mean(ex**2)))
+                # sums in tick order (cumsum is sequential), as the engine streams them
+                speed_rms = float(np.sqrt(np.cumsum(ev**2)[-1] / ev.size))
+                yaw_rms = float(np.sqrt(np.cumsum(ex**2)[-1] / ex.size))
             else:
                 speed_rms = yaw_rms = float("nan")
             V = np.stack([self.signals["V_RD"][:, i], self.signals["V_RG"][:, i]], axis=1)
@@ -374,6 +559,8 @@ class SimResult:
                 "saturation_time_s": float(np.count_nonzero(sat) * dt),
                 "fell": fell,
                 "fall_time_s": float(falls[0]) if falls else float("nan"),
+                "final_x_m": float(self.signals["x_m"][-1, i]),
+                "final_y_m": float(self.signals["y_m"][-1, i]),
             })  # fmt: skip
         return out
 
@@ -416,9 +603,9 @@ class SimResult:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        n_s, N = len(self.t), self.n
+        n_s, N = len(self.t), len(self.recorded)
         cols: dict[str, np.ndarray] = {
-            "robot": np.repeat(np.arange(N), n_s),
+            "robot": np.repeat(self.recorded, n_s),
             "t": np.tile(self.t, N),
         }
         for name, arr in self.signals.items():

@@ -56,8 +56,9 @@ Effects modelled (defaults on; figures from the maker's Geeros.py v3.1 and mpu92
   program's own constants (:class:`geeros.control.program.ProgramConstants`: R = 0.045 m,
   W = 0.14 m, pi = 3.141592, 816 counts), not the plant's.
 
-Noise comes from one :class:`numpy.random.Generator` per robot, drawn in blocks of
-:data:`NOISE_BLOCK` ticks, so robot ``i`` sees the same noise alone or in a batch.
+Noise comes from one counter-based stream per robot (:mod:`geeros.sim.noise`, Philox in
+C, keyed by the seed and the robot's id), the very numbers the compiled engine draws, so
+robot ``i`` sees the same noise alone or in a batch, in any chunk or thread.
 """
 
 from __future__ import annotations
@@ -73,15 +74,16 @@ from geeros import robot
 from geeros.errors import GeerosInputError
 from geeros.model.numeric import IX
 from geeros.params import PARAMETER_NAMES
+from geeros.sim import noise as streams
 
 #: The 16-bit registers' range and mpu9250.py's rounding (geeros.robot; as in _fastloop.c).
 _REG_MIN = float(-robot.IMU_REGISTER_SCALE)
 _REG_MAX = float(robot.IMU_REGISTER_SCALE - 1)
 _ROUNDING = 10.0**robot.ACCEL_ROUNDING_DECIMALS
 
-#: Ticks of noise drawn at once per robot (fixed: it defines the random stream layout).
+#: Ticks of noise drawn at once per robot (a buffer: the streams are counter-based).
 NOISE_BLOCK = 1024
-#: Noise channels per tick: accelerometer, gyro, timing jitter (as a uniform via ndtr).
+#: Noise channels per tick: accelerometer and gyro normals, the jitter's uniform.
 NOISE_CHANNELS = 3
 _I_R, _I_W, _I_A = (PARAMETER_NAMES.index(k) for k in ("R", "W", "a"))
 _G_INDEX = PARAMETER_NAMES.index("g")
@@ -231,46 +233,40 @@ class SensorReading:
 
 
 class NoiseSource:
-    """Per-robot random streams: ``SeedSequence(seed).spawn(N)``, drawn in fixed blocks.
+    """Per-robot random streams (:mod:`geeros.sim.noise`), buffered :data:`NOISE_BLOCK` ticks.
 
-    Each robot's generator first draws its constants (accelerometer offset, gyro bias, the
-    IMU's register phase, the A-Star's clock phase, as standard normals), then blocks of
-    ``(NOISE_BLOCK, NOISE_CHANNELS)`` standard normals; robot ``i``'s numbers therefore do
-    not depend on the batch size. ``robot_ids`` lets a batch reproduce given robots of a
-    larger run (robot ``i`` of seed ``s`` is child ``i`` of the seed sequence).
+    Robot ``i``'s constants (accelerometer offset, gyro bias, the IMU's register phase, the
+    A-Star's clock phase, as standard normals) and its tick ``k``'s numbers are those of
+    the stream keyed ``(seed, i)``: they depend on neither the batch size nor the order of
+    the robots. ``robot_ids`` lets a batch reproduce given robots of a larger run.
     """
 
     def __init__(self, seed: int, n: int, robot_ids: np.ndarray | None = None) -> None:
         ids = np.arange(n) if robot_ids is None else np.asarray(robot_ids, int)
         if ids.shape != (n,):
             raise GeerosInputError(f"robot_ids must have shape ({n},)")
-        # Child i of SeedSequence(seed), built directly (what spawn() gives it, without
-        # spawning the i children before it: robot 999999 of a study costs one, not 1e6).
-        self._rngs = [
-            np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(int(i),))))
-            for i in ids
-        ]
-        self.bias = np.array([g.standard_normal(4) for g in self._rngs]).reshape(n, 4)
+        if ids.size and (ids.min() < 0 or ids.max() >= streams.KEY_LIMIT):
+            raise GeerosInputError("robot_ids must be integers in [0, 2**64)")
+        self.seed = int(seed)
+        self.ids = ids
+        self.bias = streams.constants(self.seed, ids).reshape(n, 4)
         self._block = np.empty((n, 0, NOISE_CHANNELS))
         self._k = 0
+        self._tick = 0  # the stream's tick of the buffer's first column
 
     def next(self) -> np.ndarray:
-        """The next tick's standard normals, ``(N, NOISE_CHANNELS)``."""
+        """The next tick's numbers, ``(N, NOISE_CHANNELS)``."""
         if self._k >= self._block.shape[1]:
-            self._block = (
-                np.stack([g.standard_normal((NOISE_BLOCK, NOISE_CHANNELS)) for g in self._rngs])
-                if self._rngs
-                else self._block
-            )
+            self._tick += self._block.shape[1]
+            self._block = streams.ticks(self.seed, self.ids, self._tick, NOISE_BLOCK)
             self._k = 0
         z = self._block[:, self._k, :]
         self._k += 1
         return z
 
-    @staticmethod
-    def uniform(z: np.ndarray) -> np.ndarray:
-        """Map standard normals to uniforms on (0, 1) (the normal CDF)."""
-        return ndtr(z)
+    def last_uniform(self) -> np.ndarray:
+        """The jitter's uniform on ``[0, 1)`` of the tick :meth:`next` gave last, ``(N,)``."""
+        return self._block[:, self._k - 1, 2]
 
 
 class Sensors:

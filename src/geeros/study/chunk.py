@@ -7,6 +7,8 @@ function. Today it groups the configurations that differ only in per-robot quant
 (parameters, initial state, gain multipliers and gains, push forces, payload masses) into
 one batch of :func:`geeros.sim.engine.simulate` (the compiled loop), which gives each robot
 the same result as a run on its own (``tests/test_study.py`` checks it bit for bit).
+A study records no signal at all (``record = Record(signals=())``): the engine streams
+each robot's metrics, so a chunk's memory grows with its robots, not robots x time.
 
 Metrics per robot: those of :meth:`geeros.sim.result.SimResult.metrics`, plus the final
 position ``final_x_m``, ``final_y_m`` (m), and ``status`` (``ok``, ``fell``, ``diverged``,
@@ -33,10 +35,7 @@ STATUSES = ("ok", "fell", "diverged", "invalid")
 def metric_rows(result: Any) -> list[dict[str, Any]]:
     """The study's metric row of each robot of a :class:`SimResult` (with ``status``)."""
     rows = result.metrics()
-    x, y = result.signals["x_m"][-1], result.signals["y_m"][-1]
     for i, row in enumerate(rows):
-        row["final_x_m"] = float(x[i])
-        row["final_y_m"] = float(y[i])
         row["status"] = str(result.status[i])
     return rows
 
@@ -88,6 +87,7 @@ def _blank(item: Any, name: str) -> Any:
 def _merge(configs: Sequence[Any]) -> Any:
     """One batch configuration from one-robot configurations of the same key."""
     from geeros.sim.disturbances import Payload, Push
+    from geeros.sim.result import Record
 
     first = configs[0]
     n = len(configs)
@@ -97,6 +97,7 @@ def _merge(configs: Sequence[Any]) -> Any:
 
     changes: dict[str, Any] = {
         "n": n,
+        "record": Record(signals=()),
         "params": [c.params for c in configs],
         "x0": np.vstack([np.asarray(c.x0, float).reshape(1, -1) for c in configs]),
         "robot_ids": np.concatenate([np.asarray(c.robot_ids, int) for c in configs]),

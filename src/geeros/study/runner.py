@@ -67,6 +67,8 @@ class StudyOutcome:
 # -- schedulers ------------------------------------------------------------------------------
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # One process per core already: the engine's batch driver runs one thread in each.
+    os.environ.setdefault("GEEROS_THREADS", "1")
 
 
 class _Serial:
