@@ -6,9 +6,13 @@ Prints, measured in one run on this machine (no asserts: the numbers are the res
   state feedback every 10 ms, SoA, AVX-512, OpenMP on every core), built here with
   ``gcc -O3 -march=native -ffast-math -fopenmp -mprefer-vector-width=512``; skipped with a
   message if the folder is absent or the build fails (it is never copied into the project);
-* the project's batch path, :func:`geeros.sim.engine.simulate` on one core: ideal sensors
-  with LQR state feedback (the limit kernel's loop), and the full program with realistic
-  sensors (stock law, encoders, IMU timing, noise);
+* the project's batch path, :func:`geeros.sim.engine.simulate` (the compiled engine's
+  batch driver on every core, no signal recorded: ``Record(signals=())``): ideal sensors
+  with LQR state feedback (the limit kernel's loop; the exact model, and the seed's
+  equations, the limit kernel's plant), and the full program with realistic sensors (stock
+  law, encoders, IMU timing, noise); the same on one thread (the per-robot path of the
+  previous version ran robots one after another on one core, with the noise drawn in
+  Python and every signal kept: 2.2-2.8 M robot-steps/s, 2.4-3.5 % of the limit, issue 11);
 * the study runner (``geeros study``, local processes on every core) at full fidelity;
 * numba's ``prange`` loop ``../shared/bench/numba_batch.py``, only if numba is importable;
 * the projected time and peak memory of 1,000,000 robots x 10 s through the study runner,
@@ -16,7 +20,8 @@ Prints, measured in one run on this machine (no asserts: the numbers are the res
 
 Robot-steps are 1 ms physics steps of one robot. Usage::
 
-    .venv/bin/python benchmarks/bench_batch.py [--robots 2000] [--bench-dir DIR]
+    .venv/bin/python benchmarks/bench_batch.py [--robots 2000] [--study-robots 20000]
+        [--chunk 1000] [--bench-dir DIR]
 """
 
 from __future__ import annotations
@@ -77,22 +82,29 @@ def numba_baseline(bench_dir: Path, robots: int, threads: int) -> float | None:
     return float(m.group(1)) if m else None
 
 
-def engine_rate(robots: int, duration: float, ideal: bool) -> float:
-    """M robot-steps/s of one ``simulate`` batch (one process, the compiled loop)."""
+def engine_rate(robots: int, duration: float, ideal: bool, threads: int,
+                equations: str = "exact") -> float:  # fmt: skip
+    """M robot-steps/s of one ``simulate`` batch (one process, the compiled engine)."""
     from geeros.sim.engine import SimConfig, simulate
+    from geeros.sim.result import Record
     from geeros.sim.sensors import SensorConfig
 
     x0 = np.zeros(8)
     x0[4] = 0.05
     if ideal:
         c = SimConfig(controller="lqr", sensors=SensorConfig(ideal=True), x0=x0,
-                      duration=duration, n=robots)  # fmt: skip
+                      duration=duration, n=robots, equations=equations)  # fmt: skip
     else:
-        c = SimConfig(x0=x0, duration=duration, n=robots, seed=1)
-    simulate(c.with_overrides(n=2, duration=0.1))  # compile and warm up
-    t0 = time.perf_counter()
-    simulate(c)
-    wall = time.perf_counter() - t0
+        c = SimConfig(x0=x0, duration=duration, n=robots, seed=1, equations=equations)
+    c = c.with_overrides(record=Record(signals=()))  # metrics only, as a study
+    os.environ["GEEROS_THREADS"] = str(threads)
+    try:
+        simulate(c.with_overrides(n=2, duration=0.1))  # compile and warm up
+        t0 = time.perf_counter()
+        simulate(c)
+        wall = time.perf_counter() - t0
+    finally:
+        del os.environ["GEEROS_THREADS"]
     return robots * duration / c.physics_dt / wall / 1e6
 
 
@@ -159,21 +171,35 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=2000, help="robots per measured batch")
     ap.add_argument("--duration", type=float, default=10.0, help="simulated s per robot")
-    ap.add_argument("--chunk", type=int, default=250, help="study chunk size")
+    ap.add_argument("--chunk", type=int, default=1000, help="study chunk size")
+    ap.add_argument("--study-robots", type=int, default=20000, help="robots of the study run")
     ap.add_argument("--bench-dir", type=Path, default=BENCH_DIR)
     args = ap.parse_args()
     cores = os.cpu_count() or 1
     steps = args.duration / 0.001
     print(f"{cores} cores; {args.robots} robots x {args.duration:g} s ({steps:.0f} steps of 1 ms)")
+    print("the machine is shared: the limit kernel and each path run back to back, and the")
+    print("ratios, not the rates, are the result (rerun if the load changed a lot)")
     limit = limit_kernel(args.bench_dir, 20000, cores)
-    ideal = engine_rate(args.robots, args.duration, ideal=True)
-    full = engine_rate(args.robots, args.duration, ideal=False)
-    per_s, wall = study_rate(args.robots, args.duration, args.chunk, cores)
+    ideal = engine_rate(args.robots, args.duration, ideal=True, threads=cores)
+    ideal_seed = engine_rate(args.robots, args.duration, ideal=True, threads=cores,
+                             equations="seed")  # fmt: skip
+    full = engine_rate(args.robots, args.duration, ideal=False, threads=cores)
+    ideal_1 = engine_rate(args.robots // 2, args.duration, ideal=True, threads=1)
+    full_1 = engine_rate(args.robots // 2, args.duration, ideal=False, threads=1)
+    limit_after = limit_kernel(args.bench_dir, 20000, cores)
+    if limit and limit_after:
+        print(f"limit kernel before / after our runs: {limit:.1f} / {limit_after:.1f} M/s")
+        limit = (limit + limit_after) / 2
+    per_s, wall = study_rate(args.study_robots, args.duration, args.chunk, cores)
     study = per_s * steps / 1e6
     numba = numba_baseline(args.bench_dir, 20000, cores)
     rows = [(f"limit kernel (batch_limit.c, {cores} threads)", limit),
-            ("simulate(), ideal sensors + LQR, 1 process", ideal),
-            ("simulate(), full program + realistic sensors, 1 process", full),
+            (f"simulate(), ideal sensors + LQR, {cores} threads", ideal),
+            ("  the same, the seed's equations (the limit's plant)", ideal_seed),
+            (f"simulate(), full program + realistic sensors, {cores} threads", full),
+            ("simulate(), ideal sensors + LQR, 1 thread", ideal_1),
+            ("simulate(), full program + realistic sensors, 1 thread", full_1),
             (f"geeros study, full fidelity, {cores} processes", study),
             ("numba prange (numba_batch.py)", numba)]  # fmt: skip
     print(f"{'path':<58} {'M robot-steps/s':>16} {'/ limit':>9}")
@@ -191,7 +217,7 @@ def main() -> None:
     # Main process: its imports (as a worker's before its chunk) and, at the end, every row
     # (about 16 columns of 8 bytes), twice (Arrow tables and NumPy columns).
     main_mb = before + 2 * n * 16 * 8 / 2**20
-    print(f"study of {args.robots} robots: {wall:.1f} s ({per_s:.0f} robots/s)")
+    print(f"study of {args.study_robots} robots: {wall:.1f} s ({per_s:.0f} robots/s)")
     print(f"one chunk of {args.chunk} robots: worker peak RSS {peak:.0f} MB "
           f"({before:.0f} MB before the run)")  # fmt: skip
     print(f"projected 1,000,000 robots x {args.duration:g} s: {t_proj / 60:.1f} min on "

@@ -41,6 +41,12 @@ from geeros.sim.stand import STAND_V_LIMIT, StandProgram, signal_generator, simu
 
 #: Control period of every lab program, s.
 DT = 0.01
+#: The clocks' phases of the balancing replay (IMU register latch, A-Star lag, as fractions
+#: of their periods), which a log does not tell: the A-Star counting mid-period (5 of 10
+#: physics steps), the IMU latching at step 3 of 5. (The replays used these since the
+#: first version, when they came from robot 0's draw of seed 0; with the Philox streams
+#: that draw gives a lag of 9 steps, a replay 4 ms off the middle of what is unknown.)
+REPLAY_CLOCK_PHASES = (0.7, 0.5)
 #: Most set-point changes of a balancing log whose times are fitted.
 MAX_CHANGES = 12
 #: Shortest usable logs, s.
@@ -437,6 +443,7 @@ class BalanceExperiment:
                 accel_rounding=False,
                 gyro_bias_dps=math.degrees(bias),
                 accel_offset_g=offset,
+                clock_phases=REPLAY_CLOCK_PHASES,
             )
             cfg = SimConfig(
                 params=[params[i] for i in idx],

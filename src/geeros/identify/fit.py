@@ -61,6 +61,8 @@ from geeros.params import PARAMETER_SPECS, ParameterSet
 FD_STEP = {"log": 0.01, "gyro_bias": 0.1, "accel_offset": 0.2, "timing": 0.1}
 #: Scale of the linear (offset) unknowns.
 OFFSET_SCALE = 0.01
+#: Beyond this a log-scaled unknown overflows a double (exp(709.78) is the largest).
+_EXP_MAX = 709.0
 #: Limits of the search: a factor 10 either way of the starting value.
 LOG_BOUND = math.log(10.0)
 #: A direction with a singular value below this fraction of the largest is undetermined
@@ -206,7 +208,9 @@ class Unknown:
     def value(self, x: float) -> float:
         if self.timing:
             return x
-        return self.start * math.exp(x) if self.log else OFFSET_SCALE * x
+        if self.log:  # an interval the data leave unbounded reaches infinity, not an overflow
+            return self.start * math.exp(x) if x < _EXP_MAX else math.inf
+        return OFFSET_SCALE * x
 
     def x_of(self, value: float) -> float:
         if self.timing:

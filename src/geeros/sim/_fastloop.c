@@ -29,35 +29,48 @@
 #include "_fastloop_spec.h"
 #include "_philox.h"
 
-/* Generated kernels (model/_kernels.c): the exact model and the seed's equations. */
-typedef void (*rhs_fn)(const double *, const double *, const double *, const double *,
-                       double *);
-typedef void (*rk4_fn)(int64_t, int64_t, double, double *, const double *, int64_t,
-                       const double *, int64_t, const double *, int64_t);
-void geeros_rigid_rhs(const double *x, const double *u, const double *w, const double *p,
-                      double *out);
-void geeros_inductance_rhs(const double *x, const double *u, const double *w,
-                           const double *p, double *out);
-void geeros_seed_rigid_rhs(const double *x, const double *u, const double *w,
-                           const double *p, double *out);
-void geeros_seed_inductance_rhs(const double *x, const double *u, const double *w,
-                                const double *p, double *out);
-void geeros_imu(const double *x, const double *dx, const double *p, const double *height,
-                double *out);
-void geeros_rigid_rk4(int64_t N, int64_t nsteps, double h, double *x, const double *u,
-                      int64_t su, const double *w, int64_t sw, const double *p, int64_t sp);
-void geeros_inductance_rk4(int64_t N, int64_t nsteps, double h, double *x, const double *u,
-                           int64_t su, const double *w, int64_t sw, const double *p, int64_t sp);
-void geeros_seed_rigid_rk4(int64_t N, int64_t nsteps, double h, double *x, const double *u,
-                           int64_t su, const double *w, int64_t sw, const double *p, int64_t sp);
-void geeros_seed_inductance_rk4(int64_t N, int64_t nsteps, double h, double *x, const double *u,
-                                int64_t su, const double *w, int64_t sw, const double *p,
-                                int64_t sp);
+/* Generated kernels (model/_kernels.c): the exact model and the seed's equations, in this
+   translation unit so that the RK4 below inlines the right-hand side: the parameter-only
+   sub-expressions (and the -fno-math-errno pow calls on parameters) are then computed once
+   per call instead of four times per step. The same operations in the same order as the
+   kernels' rk4_batch, so the same numbers as the library the Python engine calls. */
+#include "../model/_kernels.c"
+
+typedef void (*loop_rhs_fn)(const double *, const double *, const double *, const double *,
+                            double *);
+typedef void (*loop_rk4_fn)(int64_t, double, double *, const double *, const double *,
+                            const double *);
+#if defined(__GNUC__)
+#define GEEROS_FLATTEN __attribute__((flatten))
+#else
+#define GEEROS_FLATTEN
+#endif
+/* One robot, nsteps RK4 steps of h with inputs held: rk4_batch's arithmetic, rhs inlined. */
+#define GEEROS_LOOP_RK4(NAME, RHS, NX)                                                     \
+    static GEEROS_FLATTEN void NAME(int64_t nsteps, double h, double *xr, const double *ur, \
+                                    const double *wr, const double *pr) {                   \
+        double k1[NX], k2[NX], k3[NX], k4[NX], xt[NX];                                      \
+        for (int64_t s = 0; s < nsteps; ++s) {                                              \
+            RHS(xr, ur, wr, pr, k1);                                                        \
+            for (int i = 0; i < NX; ++i) xt[i] = xr[i] + 0.5 * h * k1[i];                   \
+            RHS(xt, ur, wr, pr, k2);                                                        \
+            for (int i = 0; i < NX; ++i) xt[i] = xr[i] + 0.5 * h * k2[i];                   \
+            RHS(xt, ur, wr, pr, k3);                                                        \
+            for (int i = 0; i < NX; ++i) xt[i] = xr[i] + h * k3[i];                         \
+            RHS(xt, ur, wr, pr, k4);                                                        \
+            for (int i = 0; i < NX; ++i)                                                    \
+                xr[i] = xr[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);    \
+        }                                                                                   \
+    }
+GEEROS_LOOP_RK4(loop_rigid_rk4, geeros_rigid_rhs, 8)
+GEEROS_LOOP_RK4(loop_inductance_rk4, geeros_inductance_rhs, 10)
+GEEROS_LOOP_RK4(loop_seed_rigid_rk4, geeros_seed_rigid_rhs, 8)
+GEEROS_LOOP_RK4(loop_seed_inductance_rk4, geeros_seed_inductance_rhs, 10)
 /* Indexed by 2 * equations + variant. */
-static const rhs_fn RHS[4] = {geeros_rigid_rhs, geeros_inductance_rhs, geeros_seed_rigid_rhs,
-                              geeros_seed_inductance_rhs};
-static const rk4_fn RK4[4] = {geeros_rigid_rk4, geeros_inductance_rk4, geeros_seed_rigid_rk4,
-                              geeros_seed_inductance_rk4};
+static const loop_rhs_fn RHS[4] = {geeros_rigid_rhs, geeros_inductance_rhs,
+                                   geeros_seed_rigid_rhs, geeros_seed_inductance_rhs};
+static const loop_rk4_fn RK4[4] = {loop_rigid_rk4, loop_inductance_rk4, loop_seed_rigid_rk4,
+                                   loop_seed_inductance_rk4};
 
 /* geeros_fast_config and geeros_fast_arrays, generated from geeros.robot (the ctypes
    mirror in geeros.sim.fast is built from the same description). */
@@ -94,7 +107,7 @@ static void counts(const geeros_fast_config *c, const double *x, double R, doubl
 
 /* Sensors' raw IMU reading of state x: the body's acceleration (rhs and geeros_imu; at rest
    on the ground gravity alone) or, without contamination, sin(theta); gyro plus its bias. */
-static void imu_reading(const geeros_fast_config *c, rhs_fn rhs, const double *x,
+static void imu_reading(const geeros_fast_config *c, loop_rhs_fn rhs, const double *x,
                         const double *u, const double *w, const double *p, double h_imu,
                         double grav, double bias, int64_t frozen, double *imu, double *dx,
                         double *acc, double *gyro) {
@@ -141,8 +154,8 @@ static double nanmax(double m, double v) { return (isnan(m) || v > m || isnan(v)
 /* Robot r's whole run; hist is scratch room for its encoder window ((window + 1) x 2). */
 static void run_robot(const geeros_fast_config *c, const geeros_fast_arrays *A, int64_t r,
                       double *hist) {
-    const rhs_fn rhs = RHS[2 * c->equations + c->variant];
-    const rk4_fn rk4 = RK4[2 * c->equations + c->variant];
+    const loop_rhs_fn rhs = RHS[2 * c->equations + c->variant];
+    const loop_rk4_fn rk4 = RK4[2 * c->equations + c->variant];
     const int64_t n = c->n, nx = c->nx, K = c->ticks, W1 = c->window + 1;
     int64_t n_events = 0;
     {
@@ -448,7 +461,7 @@ static void run_robot(const geeros_fast_config *c, const geeros_fast_arrays *A, 
                 memcpy(xn, x, (size_t)nx * sizeof(double));
                 for (int64_t j = 1; j <= c->nsub; ++j) {
                     const double *uj = (j <= split) ? u : ua;
-                    if (!frozen) rk4(1, 1, c->h, xn, uj, 0, w, 0, p, 0);
+                    if (!frozen) rk4(1, c->h, xn, uj, w, p);
                     if (c->imu_timed) {
                         double sa, sg;
                         imu_reading(c, rhs, xn, uj, w, p, h_imu, grav, A->bias[r], frozen, imu,
@@ -476,10 +489,10 @@ static void run_robot(const geeros_fast_config *c, const geeros_fast_arrays *A, 
                     const double lat = c->delay + (c->jitter ? e : 0.0);
                     int64_t si = (int64_t)nearbyint(lat / c->h);
                     s = si < 0 ? 0 : (si > c->nsub ? c->nsub : si);
-                    if (s > 0) rk4(1, s, c->h, xn, u, 0, w, 0, p, 0);
+                    if (s > 0) rk4(s, c->h, xn, u, w, p);
                     s = c->nsub - s;
                 }
-                if (s > 0) rk4(1, s, c->h, xn, ua, 0, w, 0, p, 0);
+                if (s > 0) rk4(s, c->h, xn, ua, w, p);
                 /* Simulation._check */
                 int64_t bad = 0;
                 for (int64_t i = 0; i < nx; ++i) bad |= !isfinite(xn[i]);

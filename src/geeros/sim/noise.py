@@ -144,7 +144,13 @@ def _numpy_words(seed: int, robot: int, counter: int, blocks: int) -> np.ndarray
 
 
 def box_muller(w0: np.ndarray, w1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The module's normal transform of two arrays of words, in NumPy."""
+    """The module's normal transform of two arrays of words, in NumPy.
+
+    Parameters
+    ----------
+    w0, w1 : ndarray of uint64
+        The words (``u1`` from ``w0``, ``u2`` from ``w1``).
+    """
     u1 = ((w0 >> np.uint64(11)) + np.uint64(1)).astype(float) * _2P_53
     u2 = (w1 >> np.uint64(11)).astype(float) * _2P_53
     r = np.sqrt(-2.0 * np.log(u1))
@@ -153,7 +159,13 @@ def box_muller(w0: np.ndarray, w1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def numpy_ticks(seed: int, ids: Any, k0: int, count: int) -> np.ndarray:
-    """:func:`ticks` computed with ``numpy.random.Philox`` (no C compiler)."""
+    """:func:`ticks` computed with ``numpy.random.Philox`` (no C compiler).
+
+    Parameters
+    ----------
+    seed, ids, k0, count
+        As for :func:`ticks`.
+    """
     ids = _ids(ids)
     out = np.empty((ids.size, count, 3))
     for i, robot in enumerate(ids):
@@ -164,7 +176,13 @@ def numpy_ticks(seed: int, ids: Any, k0: int, count: int) -> np.ndarray:
 
 
 def numpy_constants(seed: int, ids: Any) -> np.ndarray:
-    """:func:`constants` computed with ``numpy.random.Philox`` (no C compiler)."""
+    """:func:`constants` computed with ``numpy.random.Philox`` (no C compiler).
+
+    Parameters
+    ----------
+    seed, ids
+        As for :func:`constants`.
+    """
     ids = _ids(ids)
     out = np.empty((ids.size, 4))
     for i, robot in enumerate(ids):

@@ -96,13 +96,25 @@ class Record:
             object.__setattr__(self, "robots", robots)
 
     def names(self, available: list[str]) -> list[str]:
-        """The recorded names among ``available`` (in that order)."""
+        """The recorded names among ``available`` (in that order).
+
+        Parameters
+        ----------
+        available : list of str
+            The run's signal names (states first).
+        """
         if self.signals is None:
             return list(available)
         return [name for name in available if name in self.signals]
 
     def columns(self, n: int) -> np.ndarray:
-        """The batch positions recorded, for a batch of ``n`` (refused if out of range)."""
+        """The batch positions recorded, sorted (refused if out of range).
+
+        Parameters
+        ----------
+        n : int
+            The batch size.
+        """
         if self.robots is None:
             return np.arange(n)
         bad = [r for r in self.robots if r >= n]

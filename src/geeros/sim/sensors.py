@@ -148,6 +148,10 @@ class SensorConfig:
         Register refresh rate, Hz (200: 1 kHz / (1 + SMPLRT_DIV = 4)).
     astar_phase : bool
         Encoder counts taken on the A-Star's own clock, a per-robot lag within the period.
+    clock_phases : tuple of two floats, optional
+        The IMU's register phase and the A-Star's lag as fractions of their periods, in
+        ``[0, 1)``, the same for every robot (a replay that does not know them); ``None``:
+        drawn per robot from its noise stream.
     """
 
     ideal: bool = False
@@ -177,6 +181,7 @@ class SensorConfig:
     astar_phase: bool = True
     gyro_bias_dps: float | None = None
     accel_offset_g: float | None = None
+    clock_phases: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.ideal:
@@ -202,6 +207,16 @@ class SensorConfig:
                 raise GeerosInputError(f"sensors.{name} = {getattr(self, name)!r} is out of range")
         if isinstance(self.window, bool) or not isinstance(self.window, int):
             raise GeerosInputError(f"sensors.window = {self.window!r} must be an integer")
+        if self.clock_phases is not None:
+            phases = tuple(self.clock_phases)
+            if len(phases) != 2 or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v < 1.0
+                for v in phases
+            ):
+                raise GeerosInputError(
+                    f"sensors.clock_phases = {self.clock_phases!r} must be two numbers in [0, 1)"
+                )
+            object.__setattr__(self, "clock_phases", tuple(float(v) for v in phases))
 
     def with_switches(self, **switches: bool) -> SensorConfig:
         """A copy with some effects switched (e.g. ``noise=False`` for all noise)."""
@@ -209,7 +224,8 @@ class SensorConfig:
             flag = switches.pop("noise")
             switches = {"accel_noise": flag, "gyro_noise": flag, "gyro_bias": flag,
                         "accel_offset": flag, **switches}  # fmt: skip
-        return replace(self, **switches)
+        changes: dict[str, Any] = dict(switches)
+        return replace(self, **changes)
 
 
 #: The switchable effects (all False when ``ideal``).
@@ -320,7 +336,10 @@ class Sensors:
         self.astar_timed = timed and c.astar_phase
         self._alpha_h = 1.0 - math.exp(-2.0 * math.pi * c.lowpass_hz * self.h)
         self.reg_period = max(round(1.0 / (c.imu_register_hz * self.h)), 1)
-        u = ndtr(noise.bias[:, 2:4]) if n else np.zeros((0, 2))
+        if c.clock_phases is not None:
+            u = np.tile(np.asarray(c.clock_phases, float), (n, 1))
+        else:
+            u = ndtr(noise.bias[:, 2:4]) if n else np.zeros((0, 2))
         self.reg_phase = np.minimum(np.floor(u[:, 0] * self.reg_period), self.reg_period - 1)
         lag = np.minimum(np.floor(u[:, 1] * self.nsub), self.nsub - 1)
         # The A-Star samples at substep nsub - lag of each period (nsub: at the tick).
