@@ -71,6 +71,6 @@ def test_program_figures_print_the_readmes_figures(capsys):
     assert module.main([]) == 0
     out = capsys.readouterr().out
     assert "the robot turns at 37.1 deg/s, the program reads 45.0 deg/s" in out
-    assert "Geeros.py (no clip, +-V_batt): largest recovered tilt 39.8 deg" in out
-    assert "least damped balance pair -1.40 +- 9.51j" in out
+    assert "Geeros.py (no clip, +-V_batt): largest recovered tilt 39.7 deg" in out
+    assert "least damped balance pair -1.43 +- 9.14j" in out
     assert "excursion 1.8 cm" in out

@@ -330,12 +330,12 @@ def test_K_b_apart_from_d_needs_the_current(stand_logs):
 
 def test_balance_fit_recovers_the_body_and_the_offsets(balance_fit):
     # Measured (2 logs, 22 s, the 6 set-point change times fitted too; reported intervals
-    # from 20 simulated refits, then the Jacobian's and the segment bootstrap's): J_theta
-    # within 5.7 % (-12 % to +41 %; +-6.1 %, +-3.7 %), a within 0.3 % (-1.2 % to +1.9 %;
-    # +-1.4 %, +-0.2 %), gyro bias within 0.3 % (-5.1 % to +3.3 %; +-4.2 %, +-3.6 %),
-    # accelerometer offset within 0.3 % (-0.5 % to +1.2 %; +-0.7 %, +-0.4 %). Over 20 such
+    # from 20 simulated refits, then the Jacobian's half-width; the Philox noise streams):
+    # J_theta within 2.1 % (-19.7 % to +24.0 %; +-7.4 %), a within 0.3 % (-0.1 % to +2.2 %;
+    # +-1.0 %), gyro bias within 1.6 % (-5.5 % to +2.5 %; +-4.0 %), accelerometer offset
+    # within 0.2 % (-0.8 % to +0.9 %; +-0.9 %). Over 20 such
     # robots (benchmarks/identify_coverage.py) the reported intervals held the truth in
-    # 100 % of cases, the Jacobian's in 55 % (J_theta) and 75 % (a): docs/identify.md.
+    # 100 % of cases, the Jacobian's in 50 % (J_theta) and 70 % (a): docs/identify.md.
     r = balance_fit
     truth = {**BODY_TRUE, "gyro_bias": math.radians(GYRO_BIAS_DPS), "accel_offset": ACCEL_OFFSET_G}
     for name, true in truth.items():
@@ -365,8 +365,8 @@ def test_balance_fit_beats_the_preset_on_a_held_back_log(balance_fit, balance_lo
 @pytest.mark.parametrize("seed, phases", [(1, (0.0813, 0.0913)), (17, (0.0876, 0.0059))])
 def test_simulated_refits_cover_where_the_jacobian_did_not(tmp_path, seed, phases):
     # Two robots of benchmarks/identify_coverage.py (its seeds 1 and 17) whose J_theta
-    # came out 12 % off (measured +11 %, -12 %), outside the Jacobian's interval (+-3 %,
-    # +-5 %): the replay leaves out the loop's noise, the sensors' steps and the clocks'
+    # came out 7-10 % off (measured -9.9 %, +7.4 %), outside the Jacobian's interval
+    # (+-5.1 %, +-5.6 %): the replay leaves out the loop's noise, the sensors' steps and the clocks'
     # phases, whose effect on the estimate the residuals of these logs do not show. Logs
     # made again by the twin on the estimate with all of them, refitted, show it: the
     # reported interval holds every parameter, and stays within +-35 % for J_theta.
