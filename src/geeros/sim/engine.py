@@ -164,7 +164,7 @@ class SimConfig:
         configuration (``"auto"``). The results are the same.
     method, rtol, atol : str, float, float
         ``solve_ivp``'s method and tolerances for ``solver="adaptive"``.
-        record : Record
+    record : Record
         Which signals :func:`simulate` keeps (:class:`geeros.sim.result.Record`: signals,
         robots, every n-th tick); the metrics are computed either way (streamed).
     """

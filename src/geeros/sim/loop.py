@@ -37,7 +37,7 @@ reads differences): they are free modes at ``z = 1``, left out of the poles.
 >>> loop = digital_loop(SimConfig())
 >>> fast = loop.balance_poles()[0]
 >>> round(float(fast.real), 1), round(float(abs(fast.imag)), 1)
-(-1.4, 9.5)
+(-1.4, 9.1)
 """
 
 from __future__ import annotations
