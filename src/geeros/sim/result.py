@@ -81,15 +81,21 @@ class Record:
 
     def __post_init__(self) -> None:
         from geeros import validation as check
+        from geeros.i18n import tr
 
         check.integer(self.every, "record.every", low=1)
         if self.signals is not None:
             if isinstance(self.signals, str) or not all(isinstance(x, str) for x in self.signals):
-                check.fail("record.signals", "record.signals must be a sequence of signal names")
+                check.fail("record.signals", tr("record.signals must be a sequence of signal names",
+                                                "record.signals doit être une suite de noms de "
+                                                "signaux"))  # fmt: skip
             unknown = sorted(set(self.signals) - set(SIGNAL_UNITS))
             if unknown:
-                check.fail("record.signals", f"record.signals: unknown signal(s) {unknown}; "
-                           f"known: {sorted(SIGNAL_UNITS)}")  # fmt: skip
+                check.fail("record.signals",
+                           tr(f"record.signals: unknown signal(s) {unknown}; known: "
+                              f"{sorted(SIGNAL_UNITS)}",
+                              f"record.signals : signal(s) inconnu(s) {unknown} ; connus : "
+                              f"{sorted(SIGNAL_UNITS)}"))  # fmt: skip
             object.__setattr__(self, "signals", tuple(self.signals))
         if self.robots is not None:
             robots = tuple(check.integer(r, "record.robots", low=0) for r in self.robots)
@@ -120,8 +126,11 @@ class Record:
         bad = [r for r in self.robots if r >= n]
         if bad:
             from geeros import validation as check
+            from geeros.i18n import tr
 
-            check.fail("record.robots", f"record.robots {bad} out of range for {n} robot(s)")
+            check.fail("record.robots", tr(f"record.robots {bad} out of range for {n} robot(s)",
+                                           f"record.robots {bad} hors de l'intervalle pour {n} "
+                                           "robot(s)"))  # fmt: skip
         return np.array(sorted(set(self.robots)), dtype=int)
 
 
@@ -510,10 +519,13 @@ class SimResult:
                   "V_RD_cmd", "V_RG_cmd", "pwm_RD", "pwm_RG", "x_m", "y_m"}  # fmt: skip
         if self.columns is not None or not needed <= set(self.signals):
             from geeros.errors import GeerosInputError
+            from geeros.i18n import tr
 
             raise GeerosInputError(
-                "metrics with another v_limit need every signal of every robot recorded"
-            )
+                tr("metrics with another v_limit need every signal of every robot recorded",
+                   "des métriques avec une autre v_limit demandent tous les signaux de tous "
+                   "les robots")
+            )  # fmt: skip
         return self.signal_metrics(v_limit)
 
     def signal_metrics(self, v_limit: float | None = None) -> list[dict[str, Any]]:

@@ -213,9 +213,13 @@ class SensorConfig:
                 isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v < 1.0
                 for v in phases
             ):
+                from geeros.i18n import tr
+
                 raise GeerosInputError(
-                    f"sensors.clock_phases = {self.clock_phases!r} must be two numbers in [0, 1)"
-                )
+                    tr(f"sensors.clock_phases = {self.clock_phases!r} must be two numbers in "
+                       "[0, 1)", f"sensors.clock_phases = {self.clock_phases!r} doit être deux "
+                       "nombres dans [0, 1)")
+                )  # fmt: skip
             object.__setattr__(self, "clock_phases", tuple(float(v) for v in phases))
 
     def with_switches(self, **switches: bool) -> SensorConfig:
