@@ -100,3 +100,23 @@ def test_noise_reaches_the_sensors():
     z = noise.ticks(9, [0], 0, 51)[0]
     sd = np.radians(sc.gyro_noise_density) * np.sqrt(1.0 / (2.0 * 0.01))
     np.testing.assert_allclose(res.signals["gyro"][:, 0], sd * z[:, 1], rtol=0, atol=1e-12)
+
+
+def test_fixed_clock_phases_replace_the_drawn_ones():
+    # clock_phases = (IMU latch, A-Star lag) as fractions of their periods (5 and 10 physics
+    # steps): 0.7 -> latch at step 3 of 5, 0.5 -> lag 5, A-Star at step 10 - 5 = 5, for
+    # every robot whatever its stream; both engines run it the same.
+    from geeros.errors import GeerosInputError
+    from geeros.params import preset
+    from geeros.sim.sensors import NoiseSource, Sensors
+
+    sc = SensorConfig(clock_phases=(0.7, 0.5))
+    s = Sensors(sc, preset().as_array(), 4, 0.01, NoiseSource(3, 4))
+    assert s.reg_phase.tolist() == [3.0] * 4 and s.astar_substep.tolist() == [5] * 4
+    config = SimConfig(duration=1.0, n=2, sensors=sc, x0=[0, 0, 0, 0, 0.05, 0, 0, 0])
+    a, b = simulate(config, fast=True), simulate(config, fast=False)
+    for name in a.signals:
+        np.testing.assert_array_equal(a.signals[name], b.signals[name], err_msg=name)
+    for bad in [(1.0, 0.2), (0.5,), (-0.1, 0.0)]:
+        with pytest.raises(GeerosInputError, match="clock_phases"):
+            SensorConfig(clock_phases=bad)
