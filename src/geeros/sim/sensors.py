@@ -56,8 +56,9 @@ Effects modelled (defaults on; figures from the maker's Geeros.py v3.1 and mpu92
   program's own constants (:class:`geeros.control.program.ProgramConstants`: R = 0.045 m,
   W = 0.14 m, pi = 3.141592, 816 counts), not the plant's.
 
-Noise comes from one :class:`numpy.random.Generator` per robot, drawn in blocks of
-:data:`NOISE_BLOCK` ticks, so robot ``i`` sees the same noise alone or in a batch.
+Noise comes from one counter-based stream per robot (:mod:`geeros.sim.noise`, Philox in
+C, keyed by the seed and the robot's id), the very numbers the compiled engine draws, so
+robot ``i`` sees the same noise alone or in a batch, in any chunk or thread.
 """
 
 from __future__ import annotations
@@ -73,15 +74,16 @@ from geeros import robot
 from geeros.errors import GeerosInputError
 from geeros.model.numeric import IX
 from geeros.params import PARAMETER_NAMES
+from geeros.sim import noise as streams
 
 #: The 16-bit registers' range and mpu9250.py's rounding (geeros.robot; as in _fastloop.c).
 _REG_MIN = float(-robot.IMU_REGISTER_SCALE)
 _REG_MAX = float(robot.IMU_REGISTER_SCALE - 1)
 _ROUNDING = 10.0**robot.ACCEL_ROUNDING_DECIMALS
 
-#: Ticks of noise drawn at once per robot (fixed: it defines the random stream layout).
+#: Ticks of noise drawn at once per robot (a buffer: the streams are counter-based).
 NOISE_BLOCK = 1024
-#: Noise channels per tick: accelerometer, gyro, timing jitter (as a uniform via ndtr).
+#: Noise channels per tick: accelerometer and gyro normals, the jitter's uniform.
 NOISE_CHANNELS = 3
 _I_R, _I_W, _I_A = (PARAMETER_NAMES.index(k) for k in ("R", "W", "a"))
 _G_INDEX = PARAMETER_NAMES.index("g")
@@ -146,6 +148,10 @@ class SensorConfig:
         Register refresh rate, Hz (200: 1 kHz / (1 + SMPLRT_DIV = 4)).
     astar_phase : bool
         Encoder counts taken on the A-Star's own clock, a per-robot lag within the period.
+    clock_phases : tuple of two floats, optional
+        The IMU's register phase and the A-Star's lag as fractions of their periods, in
+        ``[0, 1)``, the same for every robot (a replay that does not know them); ``None``:
+        drawn per robot from its noise stream.
 
     Raises
     ------
@@ -182,6 +188,7 @@ class SensorConfig:
     astar_phase: bool = True
     gyro_bias_dps: float | None = None
     accel_offset_g: float | None = None
+    clock_phases: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.ideal:
@@ -207,6 +214,20 @@ class SensorConfig:
                 raise GeerosInputError(f"sensors.{name} = {getattr(self, name)!r} is out of range")
         if isinstance(self.window, bool) or not isinstance(self.window, int):
             raise GeerosInputError(f"sensors.window = {self.window!r} must be an integer")
+        if self.clock_phases is not None:
+            phases = tuple(self.clock_phases)
+            if len(phases) != 2 or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v < 1.0
+                for v in phases
+            ):
+                from geeros.i18n import tr
+
+                raise GeerosInputError(
+                    tr(f"sensors.clock_phases = {self.clock_phases!r} must be two numbers in "
+                       "[0, 1)", f"sensors.clock_phases = {self.clock_phases!r} doit être deux "
+                       "nombres dans [0, 1)")
+                )  # fmt: skip
+            object.__setattr__(self, "clock_phases", tuple(float(v) for v in phases))
 
     def with_switches(self, **switches: bool) -> SensorConfig:
         """A copy with some effects switched (e.g. ``noise=False`` for all noise).
@@ -232,7 +253,8 @@ class SensorConfig:
             flag = switches.pop("noise")
             switches = {"accel_noise": flag, "gyro_noise": flag, "gyro_bias": flag,
                         "accel_offset": flag, **switches}  # fmt: skip
-        return replace(self, **switches)
+        changes: dict[str, Any] = dict(switches)
+        return replace(self, **changes)
 
 
 #: The switchable effects (all False when ``ideal``).
@@ -276,18 +298,17 @@ class SensorReading:
 
 
 class NoiseSource:
-    """Per-robot random streams: ``SeedSequence(seed).spawn(N)``, drawn in fixed blocks.
+    """Per-robot random streams (:mod:`geeros.sim.noise`), buffered :data:`NOISE_BLOCK` ticks.
 
-    Each robot's generator first draws its constants (accelerometer offset, gyro bias, the
-    IMU's register phase, the A-Star's clock phase, as standard normals), then blocks of
-    ``(NOISE_BLOCK, NOISE_CHANNELS)`` standard normals; robot ``i``'s numbers therefore do
-    not depend on the batch size. ``robot_ids`` lets a batch reproduce given robots of a
-    larger run (robot ``i`` of seed ``s`` is child ``i`` of the seed sequence).
+    Robot ``i``'s constants (accelerometer offset, gyro bias, the IMU's register phase, the
+    A-Star's clock phase, as standard normals) and its tick ``k``'s numbers are those of
+    the stream keyed ``(seed, i)``: they depend on neither the batch size nor the order of
+    the robots. ``robot_ids`` lets a batch reproduce given robots of a larger run.
 
     Parameters
     ----------
     seed : int
-        The seed of the run's :class:`numpy.random.SeedSequence`.
+        The run's seed (the first word of each robot's Philox key).
     n : int
         Number of robots.
     robot_ids : array_like of int, shape (n,), optional
@@ -302,58 +323,43 @@ class NoiseSource:
     Raises
     ------
     GeerosInputError
-        If ``robot_ids`` does not have shape ``(n,)``.
+        If ``robot_ids`` does not have shape ``(n,)`` or holds ids outside ``[0, 2**64)``.
     """
 
     def __init__(self, seed: int, n: int, robot_ids: np.ndarray | None = None) -> None:
         ids = np.arange(n) if robot_ids is None else np.asarray(robot_ids, int)
         if ids.shape != (n,):
             raise GeerosInputError(f"robot_ids must have shape ({n},)")
-        # Child i of SeedSequence(seed), built directly (what spawn() gives it, without
-        # spawning the i children before it: robot 999999 of a study costs one, not 1e6).
-        self._rngs = [
-            np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(int(i),))))
-            for i in ids
-        ]
-        self.bias = np.array([g.standard_normal(4) for g in self._rngs]).reshape(n, 4)
+        if ids.size and (ids.min() < 0 or ids.max() >= streams.KEY_LIMIT):
+            raise GeerosInputError("robot_ids must be integers in [0, 2**64)")
+        self.seed = int(seed)
+        self.ids = ids
+        self.bias = streams.constants(self.seed, ids).reshape(n, 4)
         self._block = np.empty((n, 0, NOISE_CHANNELS))
         self._k = 0
+        self._tick = 0  # the stream's tick of the buffer's first column
 
     def next(self) -> np.ndarray:
-        """The next tick's standard normals, ``(N, NOISE_CHANNELS)``.
+        """The next tick's numbers, ``(N, NOISE_CHANNELS)``.
 
         Returns
         -------
         ndarray, shape (N, NOISE_CHANNELS)
-            Accelerometer, gyro and timing channels; a new block of :data:`NOISE_BLOCK`
-            ticks is drawn from each robot's generator when the current one is used up.
+            Accelerometer and gyro normals and the jitter's uniform; a new block of
+            :data:`NOISE_BLOCK` ticks is drawn from each robot's stream when the current one
+            is used up.
         """
         if self._k >= self._block.shape[1]:
-            self._block = (
-                np.stack([g.standard_normal((NOISE_BLOCK, NOISE_CHANNELS)) for g in self._rngs])
-                if self._rngs
-                else self._block
-            )
+            self._tick += self._block.shape[1]
+            self._block = streams.ticks(self.seed, self.ids, self._tick, NOISE_BLOCK)
             self._k = 0
         z = self._block[:, self._k, :]
         self._k += 1
         return z
 
-    @staticmethod
-    def uniform(z: np.ndarray) -> np.ndarray:
-        """Map standard normals to uniforms on (0, 1) (the normal CDF).
-
-        Parameters
-        ----------
-        z : ndarray
-            Standard normal draws.
-
-        Returns
-        -------
-        ndarray
-            ``Phi(z)``, same shape.
-        """
-        return ndtr(z)
+    def last_uniform(self) -> np.ndarray:
+        """The jitter's uniform on ``[0, 1)`` of the tick :meth:`next` gave last, ``(N,)``."""
+        return self._block[:, self._k - 1, 2]
 
 
 class Sensors:
@@ -427,7 +433,10 @@ class Sensors:
         self.astar_timed = timed and c.astar_phase
         self._alpha_h = 1.0 - math.exp(-2.0 * math.pi * c.lowpass_hz * self.h)
         self.reg_period = max(round(1.0 / (c.imu_register_hz * self.h)), 1)
-        u = ndtr(noise.bias[:, 2:4]) if n else np.zeros((0, 2))
+        if c.clock_phases is not None:
+            u = np.tile(np.asarray(c.clock_phases, float), (n, 1))
+        else:
+            u = ndtr(noise.bias[:, 2:4]) if n else np.zeros((0, 2))
         self.reg_phase = np.minimum(np.floor(u[:, 0] * self.reg_period), self.reg_period - 1)
         lag = np.minimum(np.floor(u[:, 1] * self.nsub), self.nsub - 1)
         # The A-Star samples at substep nsub - lag of each period (nsub: at the tick).
