@@ -109,7 +109,7 @@ def test_toml_preset_with_overrides(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("M = [", "not valid TOML"),
+        ("M = [", "invalid TOML"),
         ("preset = 3\n", "preset must be a string"),
         ('preset = "document"\nMass = 1.0\n', "unknown parameter 'Mass'"),
         ('preset = "document"\nM = "heavy"\n', "parameter M = 'heavy' must be a number"),

@@ -25,11 +25,16 @@ import json
 import os
 import re
 import shutil
+import stat
 import tempfile
+import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
+
+from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 
 
 def _temp_path(target: Path, parents: bool) -> Path:
@@ -107,6 +112,178 @@ class AtomicFile:
             self.commit()
         else:
             self.abort()
+
+
+# --- Reading a user's files --------------------------------------------------------------
+
+#: Largest text file geeros reads as input (scenario, parameter, study files: a few kB in
+#: practice; 20,000 pushes are about 1 MB), bytes.
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+#: Largest log file ``geeros identify`` reads (a MyViz log of an hour at 100 Hz is ~40 MB).
+MAX_LOG_BYTES = 256 * 1024 * 1024
+#: Deepest nesting of arrays and inline tables accepted in a TOML input (tomllib recurses).
+MAX_TOML_DEPTH = 32
+
+
+def read_input_text(path: str | os.PathLike[str], what: str,
+                    error: type[GeerosInputError] = GeerosInputError,
+                    max_bytes: int = MAX_INPUT_BYTES) -> str:  # fmt: skip
+    """The text of a user's input file, or ``error`` naming the file and what is wrong.
+
+    Refused: a missing or unreadable path, a directory, anything but a regular file (a
+    device such as ``/dev/zero``, a pipe: never read, so never a hang), a file larger than
+    ``max_bytes``, and bytes that are not UTF-8 (the message gives the line). A UTF-8 byte
+    order mark is dropped. ``what`` names the file's role (``"scenario file"``...).
+    """
+    p = Path(path)
+    name = str(p)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise error(
+            tr(f"{what} {name!r} does not exist", f"{what} {name!r} n'existe pas")
+        ) from None
+    except (OSError, ValueError) as exc:  # too long a name, a NUL, permissions, a loop
+        why = getattr(exc, "strerror", None) or str(exc)
+        raise error(tr(f"{what} {name!r} cannot be read: {why}",
+                       f"{what} {name!r} illisible : {why}")) from None  # fmt: skip
+    if stat.S_ISDIR(st.st_mode):
+        raise error(tr(f"{what} {name!r} is a directory, not a file",
+                       f"{what} {name!r} est un dossier, pas un fichier"))  # fmt: skip
+    if not stat.S_ISREG(st.st_mode):
+        raise error(tr(f"{what} {name!r} is not a regular file (a device, pipe or socket)",
+                       f"{what} {name!r} n'est pas un fichier ordinaire (périphérique, tube "
+                       "ou socket)"))  # fmt: skip
+    if st.st_size > max_bytes:
+        raise error(tr(f"{what} {name!r} is too large ({st.st_size} bytes; at most {max_bytes})",
+                       f"{what} {name!r} est trop gros ({st.st_size} octets ; au plus "
+                       f"{max_bytes})"))  # fmt: skip
+    try:
+        with p.open("rb") as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise error(tr(f"{what} {name!r} cannot be read: {exc.strerror}",
+                       f"{what} {name!r} illisible : {exc.strerror}")) from None  # fmt: skip
+    if len(data) > max_bytes:
+        raise error(tr(f"{what} {name!r} is too large (more than {max_bytes} bytes)",
+                       f"{what} {name!r} est trop gros (plus de {max_bytes} octets)"))  # fmt: skip
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise error(tr(f"{name}:{line}: {what} is not UTF-8 text (byte {exc.start})",
+                       f"{name}:{line} : {what} n'est pas du texte UTF-8 (octet {exc.start})")
+                    ) from None  # fmt: skip
+
+
+def _toml_depth(text: str) -> int:
+    """Deepest nesting of ``[``/``{`` outside strings and comments (an upper bound of what
+    tomllib recurses into; table headers count once)."""
+    depth = deepest = 0
+    quote = ""
+    k, n = 0, len(text)
+    while k < n:
+        ch = text[k]
+        if quote:
+            if ch == "\\" and quote in ('"', '"""'):
+                k += 2
+                continue
+            if text.startswith(quote, k):
+                k += len(quote)
+                quote = ""
+                continue
+        elif ch == "#":
+            end = text.find("\n", k)
+            k = n if end < 0 else end
+            continue
+        elif ch in "\"'":
+            quote = ch * 3 if text.startswith(ch * 3, k) else ch
+            k += len(quote)
+            continue
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+        k += 1
+    return deepest
+
+
+def parse_toml_input(
+    text: str, source: str, error: type[GeerosInputError] = GeerosInputError
+) -> dict[str, Any]:
+    """TOML text parsed, or ``error`` naming ``source`` (with tomllib's line and column):
+    syntax errors, nesting deeper than :data:`MAX_TOML_DEPTH`, integers too long to convert."""
+    depth = _toml_depth(text)
+    if depth > MAX_TOML_DEPTH:
+        raise error(tr(f"{source}: arrays or tables nested {depth} deep (at most "
+                       f"{MAX_TOML_DEPTH})",
+                       f"{source} : tableaux ou tables imbriqués sur {depth} niveaux (au plus "
+                       f"{MAX_TOML_DEPTH})"))  # fmt: skip
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(tr(f"{source}: invalid TOML: {exc}", f"{source} : TOML invalide : {exc}")
+                    ) from None  # fmt: skip
+    except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
+        raise error(tr(f"{source}: invalid TOML: {exc}", f"{source} : TOML invalide : {exc}")
+                    ) from None  # fmt: skip
+
+
+def load_toml_input(
+    path: str | os.PathLike[str], what: str, error: type[GeerosInputError] = GeerosInputError
+) -> tuple[str, dict[str, Any]]:
+    """A user's TOML file: its text and parsed content (:func:`read_input_text`, then
+    :func:`parse_toml_input`), every failure as ``error`` naming the file."""
+    text = read_input_text(path, what, error)
+    return text, parse_toml_input(text, str(path), error)
+
+
+# --- JSON output ---------------------------------------------------------------------------
+
+#: The key :func:`json_text` adds to a top-level object when it wrote non-finite numbers
+#: as ``null``: the list of their paths.
+NON_FINITE_KEY = "non_finite_as_null"
+
+
+def json_safe(value: Any, path: str = "", where: list[str] | None = None) -> Any:
+    """``value`` made strict JSON: NaN and infinities as ``None`` (their paths appended to
+    ``where``), NumPy arrays and scalars as Python lists and numbers, tuples as lists,
+    other objects as their ``str``."""
+    import math
+
+    if isinstance(value, dict):
+        return {str(k): json_safe(v, f"{path}.{k}" if path else str(k), where)
+                for k, v in value.items()}  # fmt: skip
+    if isinstance(value, list | tuple):
+        return [json_safe(v, f"{path}[{i}]", where) for i, v in enumerate(value)]
+    tolist = getattr(value, "tolist", None)  # NumPy arrays and scalars
+    if tolist is not None and type(value).__module__ == "numpy":
+        return json_safe(tolist(), path, where)
+    if isinstance(value, float) and not math.isfinite(value):
+        if where is not None:
+            where.append(path or "(value)")
+        return None
+    if isinstance(value, bool | int | float | str) or value is None:
+        return value
+    return str(value)
+
+
+def json_text(value: Any, indent: int | None = 2, ensure_ascii: bool = False) -> str:
+    """``value`` as strict JSON text (never ``NaN`` or ``Infinity``, which are not JSON).
+
+    Non-finite numbers are written as ``null``; when ``value`` is an object, the paths of
+    those numbers are listed under :data:`NON_FINITE_KEY` so a reader knows ``null`` there
+    means "not a finite number", not "missing".
+
+    >>> print(json_text({"a": float("nan"), "b": [1.0, float("inf")]}, indent=None))
+    {"a": null, "b": [1.0, null], "non_finite_as_null": ["a", "b[1]"]}
+    """
+    where: list[str] = []
+    safe = json_safe(value, "", where)
+    if where and isinstance(safe, dict):
+        safe[NON_FINITE_KEY] = where
+    return json.dumps(safe, indent=indent, ensure_ascii=ensure_ascii, allow_nan=False)
 
 
 # --- Output directories --------------------------------------------------------------------

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
@@ -39,7 +38,7 @@ import numpy as np
 
 from geeros import validation as check
 from geeros.errors import ParameterError, RigidBodyWarning
-from geeros.fileio import write_text_atomic
+from geeros.fileio import load_toml_input, write_text_atomic
 from geeros.i18n import tr
 
 
@@ -84,24 +83,29 @@ class ParameterSpec:
 # Allowed ranges: wide enough for any robot of this kind built on a table, narrow enough to
 # catch unit mistakes (a radius in mm, a mass in g). Zero is allowed where the lossless
 # model needs it (K_t, K_b, d, f_w) and for g (a model on its side, for energy checks).
+# The lower bounds of the strictly positive quantities (a milliohm, a millimetre, a gram,
+# 1e-8 kg m^2...) are far below any real robot's and keep every derived coefficient (1/R_m,
+# 1/J, ...) a finite float: every value inside the ranges works through linearisation,
+# design and simulation (tests/test_fuzz_inputs.py), what would make one of them singular
+# (no torque, no gravity) is refused there with a message.
 _SPECS: tuple[ParameterSpec, ...] = (
     ParameterSpec(
         "J_W",
         "kg m^2",
         "inertia of one wheel about its axle",
         "inertie d'une roue autour de son axe",
-        0.0,
+        1e-9,
         1e-2,
-        False,
+        True,
     ),
     ParameterSpec(
         "J_m",
         "kg m^2",
         "inertia of one motor rotor about its axis",
         "inertie du rotor d'un moteur",
-        0.0,
+        1e-10,
         1e-3,
-        False,
+        True,
     ),
     ParameterSpec(
         "K_t", "N m/A", "motor torque constant", "constante de couple d'un moteur", 0.0, 1.0, True
@@ -115,31 +119,31 @@ _SPECS: tuple[ParameterSpec, ...] = (
         1.0,
         True,
     ),
-    ParameterSpec("L", "H", "motor inductance", "inductance du moteur", 0.0, 1.0, False),
+    ParameterSpec("L", "H", "motor inductance", "inductance du moteur", 1e-6, 1.0, True),
     ParameterSpec(
-        "M", "kg", "mass of the body (without wheels)", "masse du corps", 0.0, 50.0, False
+        "M", "kg", "mass of the body (without wheels)", "masse du corps", 1e-3, 50.0, True
     ),
-    ParameterSpec("R", "m", "wheel radius", "rayon d'une roue", 0.0, 0.5, False),
+    ParameterSpec("R", "m", "wheel radius", "rayon d'une roue", 1e-3, 0.5, True),
     ParameterSpec(
         "R_m",
         "ohm",
         "motor winding resistance",
         "résistance interne d'un moteur",
-        0.0,
+        1e-3,
         100.0,
-        False,
+        True,
     ),
     ParameterSpec(
-        "W", "m", "distance between the wheels", "distance entre les roues", 0.0, 2.0, False
+        "W", "m", "distance between the wheels", "distance entre les roues", 1e-3, 2.0, True
     ),
     ParameterSpec(
         "a",
         "m",
         "body height (centre of gravity at a/2 above the axle)",
         "hauteur (centre de gravité à a/2 de l'axe)",
-        0.0,
+        1e-3,
         2.0,
-        False,
+        True,
     ),
     ParameterSpec(
         "d",
@@ -162,25 +166,25 @@ _SPECS: tuple[ParameterSpec, ...] = (
     ParameterSpec(
         "g", "m/s^2", "gravitational acceleration", "accélération de la pesanteur", 0.0, 30.0, True
     ),
-    ParameterSpec("m", "kg", "mass of one wheel", "masse d'une roue", 0.0, 10.0, False),
+    ParameterSpec("m", "kg", "mass of one wheel", "masse d'une roue", 1e-4, 10.0, True),
     ParameterSpec("n", "1", "gear ratio", "rapport de réduction", 1.0, 1000.0, True),
     ParameterSpec(
         "J_psi",
         "kg m^2",
         "body inertia about its long axis (vertical when upright) through the centre of gravity",
         "inertie du corps autour de son axe longitudinal (vertical au repos), au centre de gravité",
-        0.0,
+        1e-8,
         1.0,
-        False,
+        True,
     ),
     ParameterSpec(
         "J_theta",
         "kg m^2",
         "body inertia about the motor axis, at the centre of gravity",
         "inertie autour de l'axe des moteurs",
-        0.0,
+        1e-8,
         1.0,
-        False,
+        True,
     ),
     # Not in the seed, which takes the body's roll inertia equal to J_psi and neglects the
     # wheels' inertia about a diameter (the defaults below keep its system).
@@ -189,9 +193,9 @@ _SPECS: tuple[ParameterSpec, ...] = (
         "kg m^2",
         "body inertia about its forward axis through the centre of gravity",
         "inertie du corps autour de son axe avant-arrière, au centre de gravité",
-        0.0,
+        1e-8,
         1.0,
-        False,
+        True,
     ),
     ParameterSpec(
         "J_Wd",
@@ -514,13 +518,15 @@ def load_toml(path: str | os.PathLike[str]) -> ParameterSet:
     subset to override, optionally inside a ``[params]`` table.
     """
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError(f"parameter file {str(p)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"parameter file {str(p)!r} is not valid TOML: {exc}") from None
-    return from_table(data.get("params", data), source=str(p))
+    what = tr("parameter file", "fichier de paramètres")
+    _, data = load_toml_input(p, what, ParameterError)
+    table = data.get("params", data)
+    if not isinstance(table, Mapping):
+        raise ParameterError(
+            tr(f"{p}: params must be a table [params], got {type(table).__name__}",
+               f"{p} : params doit être une table [params], reçu {type(table).__name__}")
+        )  # fmt: skip
+    return from_table(table, source=str(p))
 
 
 def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:

@@ -44,12 +44,28 @@ __all__ = [
     "fail",
     "integer",
     "number",
+    "show",
     "string",
     "table",
 ]
 
 #: Largest integer magnitude accepted (the compiled loop's ``int64_t``, with margin).
 MAX_INTEGER = 2**53
+
+
+def show(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` for a message, shortened: a huge integer by its digit count (its
+    decimal form may not even be printable), anything else cut at ``limit`` characters."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+        digits = math.floor(value.bit_length() * math.log10(2)) + 1
+        return tr(
+            f"<an integer of about {digits} digits>", f"<un entier d'environ {digits} chiffres>"
+        )
+    try:
+        text = repr(value)
+    except ValueError:  # e.g. a NumPy object repr refusing
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def fail(path: str, message: str, error: type[GeerosInputError] = ValidationError) -> NoReturn:
@@ -91,9 +107,9 @@ def number(
     ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(
         value, bool | np.bool_
     )
+    if ok and isinstance(value, int | np.integer) and abs(int(value)) > MAX_INTEGER:
+        ok = False  # before float(): a 400-digit integer would overflow
     v = float(value) if ok else math.nan
-    if ok and isinstance(value, int) and abs(value) > MAX_INTEGER:
-        ok = False
     bad = (
         not ok
         or (finite and not math.isfinite(v))
@@ -106,8 +122,8 @@ def number(
         fail(
             path,
             tr(
-                f"{path} = {value!r} must be {what}{' ' + rng if rng else ''}",
-                f"{path} = {value!r} doit être {what}{' ' + rng if rng else ''}",
+                f"{path} = {show(value)} must be {what}{' ' + rng if rng else ''}",
+                f"{path} = {show(value)} doit être {what}{' ' + rng if rng else ''}",
             ),
             error,
         )
@@ -136,8 +152,8 @@ def integer(
         fail(
             path,
             tr(
-                f"{path} = {value!r} must be an integer {rng}",
-                f"{path} = {value!r} doit être un entier {rng}",
+                f"{path} = {show(value)} must be an integer {rng}",
+                f"{path} = {show(value)} doit être un entier {rng}",
             ),
             error,
         )
@@ -150,8 +166,8 @@ def boolean(value: Any, path: str, error: type[GeerosInputError] = ValidationErr
         fail(
             path,
             tr(
-                f"{path} = {value!r} must be true or false",
-                f"{path} = {value!r} doit être true ou false",
+                f"{path} = {show(value)} must be true or false",
+                f"{path} = {show(value)} doit être true ou false",
             ),
             error,
         )
@@ -163,7 +179,10 @@ def string(value: Any, path: str, error: type[GeerosInputError] = ValidationErro
     if not isinstance(value, str):
         fail(
             path,
-            tr(f"{path} = {value!r} must be a string", f"{path} = {value!r} doit être une chaîne"),
+            tr(
+                f"{path} = {show(value)} must be a string",
+                f"{path} = {show(value)} doit être une chaîne",
+            ),
             error,
         )
     return str(value)
@@ -179,8 +198,8 @@ def choice(
         fail(
             path,
             tr(
-                f"{path} = {value!r} is not one of {known}",
-                f"{path} = {value!r} n'est pas parmi {known}",
+                f"{path} = {show(value)} is not one of {known}",
+                f"{path} = {show(value)} n'est pas parmi {known}",
             ),
             error,
         )
@@ -265,8 +284,8 @@ def array(
         rng = _range_text(low, None, low_open, False, unit)
         fail(
             path,
-            tr(f"{path} = {value!r} must be finite{' and ' + rng if rng else ''}",
-               f"{path} = {value!r} doit être fini{' et ' + rng if rng else ''}"),
+            tr(f"{path} = {show(value)} must be finite{' and ' + rng if rng else ''}",
+               f"{path} = {show(value)} doit être fini{' et ' + rng if rng else ''}"),
             error,
         )  # fmt: skip
     return arr

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
 from typing import TYPE_CHECKING, Any
@@ -12,6 +11,7 @@ import numpy as np
 
 from geeros.cli.common import add_param_options, params_from_args
 from geeros.errors import GeerosInputError
+from geeros.fileio import json_text
 from geeros.i18n import tr
 
 if TYPE_CHECKING:  # the design libraries (python-control, SciPy) load in the handlers
@@ -194,7 +194,7 @@ def _emit(d: design.Design, args: argparse.Namespace) -> int:
     if args.format == "json":
         out = d.to_dict()
         out["simulated_loop"] = {"ideal_sensors": bool(args.ideal_sensors), **loop.to_dict()}
-        print(json.dumps(out, indent=2))
+        print(json_text(out))
     else:
         print(format_design(d, loop), end="")
     return 0
@@ -307,7 +307,7 @@ def _loop_lines(loop: DigitalLoop) -> list[str]:
             hidden += int(not zi.imag < -1e-12)
             continue
         s = complex(np.log(complex(zi))) / loop.dt
-        damping = -s.real / abs(s)
+        damping = -s.real / abs(s) if abs(s) > 0 else 0.0  # a pole at s = 0: no damping
         name = tr("balance", "équilibre") if li == "balance" else tr("yaw", "lacet")
         conj = " (+-)" if abs(zi.imag) > 1e-12 else ""
         lines.append(f"  {name:9s} {_c(s) + conj:>22s}   {damping:13.3f}   {_c(complex(zi), 5)}")

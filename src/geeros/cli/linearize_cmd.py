@@ -13,13 +13,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from geeros.cli.common import add_equations_option, add_param_options, params_from_args
 from geeros.cli.model_cmd import FORMATS_DATA, add_command, write_output
+from geeros.fileio import json_text
 from geeros.i18n import tr
 from geeros.params import PRESETS, ParameterSet
 
@@ -197,7 +197,7 @@ def cmd_linearize(args: argparse.Namespace) -> int:
     if args.seed_style:
         sl = seed_linearization(params)
         if args.format == "json":
-            write_output(json.dumps(as_json(sl.A, sl.B, sl.states, sl.inputs, params), indent=2))
+            write_output(json_text(as_json(sl.A, sl.B, sl.states, sl.inputs, params)))
             return 0
         printed = None
         if _is_document(params):
@@ -208,7 +208,7 @@ def cmd_linearize(args: argparse.Namespace) -> int:
         return 0
     lin = linearize(params, variant=args.variant, equations=args.equations)
     if args.format == "json":
-        write_output(json.dumps(as_json(lin.A, lin.B, lin.states, lin.inputs, params), indent=2))
+        write_output(json_text(as_json(lin.A, lin.B, lin.states, lin.inputs, params)))
         return 0
     write_output(full_text(lin))
     return 0

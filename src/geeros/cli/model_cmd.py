@@ -17,7 +17,6 @@ The parameter options (``--preset``, ``--params``, ``--set``) come from
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Iterable, Sequence
@@ -27,7 +26,7 @@ import numpy as np
 
 from geeros.cli.common import add_equations_option, add_param_options, params_from_args
 from geeros.errors import GeerosInputError
-from geeros.fileio import write_text_atomic
+from geeros.fileio import json_text, write_text_atomic
 from geeros.i18n import tr
 from geeros.params import ParameterSet
 
@@ -141,12 +140,9 @@ def cmd_errata(args: argparse.Namespace) -> int:
 
     text = printing.errata_markdown()
     if args.check is not None:
-        try:
-            current = open(args.check, encoding="utf-8").read()
-        except OSError as exc:
-            raise GeerosInputError(tr(f"cannot read {args.check}: {exc.strerror}",
-                                      f"lecture impossible de {args.check} : {exc.strerror}")
-                                   ) from None  # fmt: skip
+        from geeros.fileio import read_input_text
+
+        current = read_input_text(args.check, tr("errata file", "fichier d'errata"))
         if current != text:
             sys.stderr.write(tr(f"{args.check} is stale: regenerate it with"
                                 f" geeros model errata --write {args.check}\n",
@@ -228,7 +224,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
                                ("input", "entrée"))  # fmt: skip
     result = evaluate(params, states, inputs, args.variant, args.equations)
     if args.format == "json":
-        write_output(json.dumps(result, indent=2))
+        write_output(json_text(result))
         return 0
     lines = [tr(f"Model {args.variant!r}, {args.equations} equations, parameters"
                 f" {params.name!r}",

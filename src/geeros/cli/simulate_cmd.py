@@ -9,7 +9,6 @@ report appears all at once (:func:`geeros.report.report.write_report`).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -20,6 +19,7 @@ from typing import Any, TextIO
 
 from geeros.cli.common import add_equations_option, add_report_lang_option
 from geeros.errors import GeerosInputError
+from geeros.fileio import json_text
 from geeros.i18n import tr
 
 #: Show progress only for runs that last longer than this (wall-clock s).
@@ -71,7 +71,21 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument(
-        "--duration", type=float, metavar="S", help=tr("simulated time (s)", "durée simulée (s)")
+        "--duration",
+        type=float,
+        metavar="S",
+        help=tr("simulated time (s), at most 3600", "durée simulée (s), au plus 3600"),
+    )
+    p.add_argument(
+        "--max-memory",
+        type=float,
+        metavar="MB",
+        help=tr(
+            "lift the memory limit of a run (default 2048 MiB: robots x samples x signals, "
+            "estimated before it starts; docs/scenarios.md, Limits)",
+            "relever la limite de mémoire d'une simulation (défaut 2048 Mio : robots x "
+            "échantillons x signaux, estimée avant le départ ; docs/scenarios.md, Limites)",
+        ),
     )
     p.add_argument("--seed", type=int, metavar="N", help=tr("noise seed", "graine du bruit"))
     p.add_argument(
@@ -183,6 +197,15 @@ def _run(args: argparse.Namespace) -> int:
         config = config.with_overrides(sensors=SensorConfig(ideal=True))
     if args.equations is not None:
         config = config.with_overrides(equations=args.equations)
+    if args.max_memory is not None:
+        from geeros.validation import number
+
+        mb = number(args.max_memory, "--max-memory", low=0.0, low_open=True, high=1e9,
+                    unit="MiB", error=GeerosInputError)  # fmt: skip
+        config = config.with_overrides(max_memory=mb * 2**20)
+    from geeros.sim.limits import check_memory
+
+    check_memory(config)  # before anything is written
     out_dir = check_out_dir(Path(args.out) if args.out else Path("out") / scenario.name)
 
     # 2. The run, with progress on stderr when it is slow.
@@ -201,13 +224,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     metrics = result.metrics()
     if args.format == "json":
-        print(
-            json.dumps(
-                _json_summary(scenario.name, result, metrics, files, run_s),
-                indent=2,
-                ensure_ascii=False,
-            )
-        )
+        print(json_text(_json_summary(scenario.name, result, metrics, files, run_s)))
     else:
         print(format_summary(scenario.name, result, metrics, files.main, run_s), end="")
     return 0

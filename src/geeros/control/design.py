@@ -59,16 +59,20 @@ from geeros.control.design_inputs import (
     BRYSON_MAX,
     DESIGN_INPUTS,
     DESIGN_STATES,
+    PLACEMENT_RTOL,
     YAW_STATES,
     Method,
     check_controllable,
     check_dt,
+    check_finite_model,
     check_method,
     check_poles,
+    fmt_poles,
     weights,
 )
 from geeros.control.design_result import Design
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 from geeros.params import ParameterSet
 
 __all__ = [
@@ -147,7 +151,7 @@ def lqr(
     """
     method = check_method(method, "method")
     Qm, Rm = weights(Q, R)
-    models = augmented_models(params, dt)
+    models = _models(params, dt)
     check_controllable(models, method)
     K_b = _lqr_block(models, "b", Qm[:4, :4], Rm[:1, :1], method)
     K_y = _lqr_block(models, "y", Qm[4:, 4:], Rm[1:, 1:], method)
@@ -207,14 +211,14 @@ def place(
         poles_y = [-5.0, -8.0] if domain == "continuous" else [math.exp(-5 * dt), math.exp(-8 * dt)]
     pb = check_poles(poles_b, 4, "balance", domain)
     py = check_poles(poles_y, 2, "yaw", domain)
-    models = augmented_models(params, dt)
+    models = _models(params, dt)
     check_controllable(models, domain)
     if domain == "continuous":
-        K_b = _place_block(models.Ac_b, models.Bc_b, pb)
-        K_y = _place_block(models.Ac_y, models.Bc_y, py)
+        K_b = _place_block(models.Ac_b, models.Bc_b, pb, "balance")
+        K_y = _place_block(models.Ac_y, models.Bc_y, py, "yaw")
     else:
-        K_b = _place_block(models.Ad_b, models.Bd_b, pb)
-        K_y = _place_block(models.Ad_y, models.Bd_y, py)
+        K_b = _place_block(models.Ad_b, models.Bd_b, pb, "balance")
+        K_y = _place_block(models.Ad_y, models.Bd_y, py, "yaw")
     return _make_design(
         "place", domain, params, models, K_b, K_y, requested=np.concatenate([pb, py])
     )
@@ -224,11 +228,47 @@ def stock_design(params: ParameterSet, dt: float = 0.01) -> Design:
     """The robot's own gains (``Geeros.py`` v3.1) as a :class:`Design`, for comparison.
 
     The program runs at ``dt``, so the margins are those of the sampled loop.
+
+    Raises
+    ------
+    GeerosInputError
+        A bad ``dt``, or parameters with which the voltage cannot move the robot (the
+        loops are not controllable, e.g. ``K_t = 0``).
     """
-    models = augmented_models(params, dt)
+    models = _models(params, dt)
+    check_controllable(models, "discrete")
     return _make_design(
         "stock", "discrete", params, models, np.array(STOCK_K_B), np.array(STOCK_K_Y)
     )
+
+
+def _models(params: ParameterSet, dt: float) -> AugmentedModels:
+    """The augmented blocks, refused unless ``params`` is a ParameterSet and they are finite."""
+    if not isinstance(params, ParameterSet):
+        raise GeerosInputError(
+            tr(f"params must be a ParameterSet (e.g. geeros.preset()), got {type(params).__name__}",
+               f"params doit être un ParameterSet (p. ex. geeros.preset()), reçu "
+               f"{type(params).__name__}")
+        )  # fmt: skip
+    dt = check_dt(dt)
+    if params.g <= 0.0:
+        raise GeerosInputError(
+            tr("parameter g = 0: without gravity there is nothing to balance against (the "
+               "balance loop is not controllable); a design needs g > 0",
+               "paramètre g = 0 : sans pesanteur il n'y a rien à équilibrer (la boucle "
+               "d'équilibre n'est pas commandable) ; une synthèse demande g > 0")
+        )  # fmt: skip
+    try:
+        models = augmented_models(params, dt)
+    except (np.linalg.LinAlgError, ValueError, OverflowError) as exc:
+        if isinstance(exc, GeerosInputError):
+            raise
+        raise GeerosInputError(
+            tr(f"the linear model cannot be computed with these parameters: {exc}",
+               f"le modèle linéaire ne peut être calculé avec ces paramètres : {exc}")
+        ) from None  # fmt: skip
+    check_finite_model(models)
+    return models
 
 
 def _make_design(
@@ -243,6 +283,13 @@ def _make_design(
 ) -> Design:
     K_b = np.asarray(K_b, float).reshape(4)
     K_y = np.asarray(K_y, float).reshape(2)
+    if not (np.all(np.isfinite(K_b)) and np.all(np.isfinite(K_y))):
+        raise GeerosInputError(
+            tr(f"the {kind} design gave non-finite gains with these inputs (K_b = "
+               f"{K_b.tolist()}, K_y = {K_y.tolist()}): numerically singular",
+               f"la synthèse {kind} donne des gains non finis avec ces entrées (K_b = "
+               f"{K_b.tolist()}, K_y = {K_y.tolist()}) : numériquement singulière")
+        )  # fmt: skip
     pc, pd = closed_loop_poles(models, K_b, K_y)
     margins = loop_margins(models, K_b, K_y, "continuous" if method == "continuous" else "discrete")
     return Design(
@@ -282,12 +329,52 @@ def _lqr_block(
     return np.asarray(K, float).reshape(-1)
 
 
-def _place_block(A: np.ndarray, B: np.ndarray, poles: np.ndarray) -> np.ndarray:
+def _place_block(A: np.ndarray, B: np.ndarray, poles: np.ndarray, name: str) -> np.ndarray:
     # Single input: the gain is unique. scipy's place_poles refuses a pole repeated more
     # than rank(B) = 1 times; Ackermann's formula has no such limit and is well
     # conditioned enough for 2 to 4 states.
-    if len(np.unique(np.round(poles, 12))) < len(poles):
-        K = ct.acker(A, B, poles)
-    else:
-        K = ct.place(A, B, poles)
-    return np.real(np.asarray(K, complex)).reshape(-1)
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # checked below, with a message that says what
+            if len(np.unique(np.round(poles, 12))) < len(poles):
+                K = ct.acker(A, B, poles)
+            else:
+                K = ct.place(A, B, poles)
+    except (ValueError, np.linalg.LinAlgError, ct.ControlArgument) as exc:
+        raise GeerosInputError(
+            tr(f"pole placement of the {name} loop failed for poles {fmt_poles(poles)}: {exc}",
+               f"le placement de pôles de la boucle ({name}) a échoué pour {fmt_poles(poles)} "
+               f": {exc}")
+        ) from None  # fmt: skip
+    K = np.real(np.asarray(K, complex)).reshape(-1)
+    # Floating point places far-away poles only approximately: check what the gains give.
+    got = np.linalg.eigvals(A - B @ K.reshape(1, -1)) if np.all(np.isfinite(K)) else None
+    if got is None or not _same_poles(got, poles):
+        shown = "?" if got is None else fmt_poles(np.sort_complex(got))
+        raise GeerosInputError(
+            tr(f"pole placement of the {name} loop is numerically unreliable: asked for "
+               f"{fmt_poles(poles)}, the gains give {shown} (poles this far from the plant's "
+               "cannot be placed in floating point; choose slower ones)",
+               f"le placement de pôles de la boucle ({name}) n'est pas fiable numériquement : "
+               f"demandés {fmt_poles(poles)}, les gains donnent {shown} (des pôles si loin de "
+               "ceux du système ne se placent pas en virgule flottante ; choisissez-les plus "
+               "lents)")
+        )  # fmt: skip
+    return K
+
+
+def _same_poles(got: np.ndarray, want: np.ndarray) -> bool:
+    """Whether each wanted pole has a distinct obtained one within PLACEMENT_RTOL (relative
+    to max(1, |pole|)); repeated poles split by ~eps^(1/m), so their tolerance widens."""
+    left = list(np.asarray(got, complex))
+    for p in sorted(np.asarray(want, complex), key=abs):
+        mult = int(np.sum(np.abs(np.asarray(want) - p) <= 1e-9 * max(1.0, abs(p))))
+        tol = max(PLACEMENT_RTOL, 10 * np.finfo(float).eps ** (1.0 / mult)) * max(1.0, abs(p))
+        dist = [abs(q - p) for q in left]
+        k = int(np.argmin(dist))
+        if dist[k] > tol:
+            return False
+        left.pop(k)
+    return True

@@ -17,6 +17,7 @@ import numpy as np
 
 from geeros import validation as check
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 
 if TYPE_CHECKING:
     from geeros.control.blocks import AugmentedModels
@@ -56,9 +57,37 @@ def check_method(value: str, what: str) -> Method:
     return value  # type: ignore[return-value]
 
 
+#: Shortest control period a design accepts, s (the loop analysis steps the physics at
+#: ``dt / 10`` at least; shorter periods only lose digits in the ZOH model).
+MIN_DT = 1e-4
+#: Largest pole magnitude accepted in s, rad/s: 30 times the Nyquist rate of 10 ms, far
+#: beyond what the IMU's 5 Hz filter lets a design reach.
+MAX_POLE_RAD_S = 1e4
+#: Relative error at which a placement is called numerically unreliable: the gains place
+#: the poles in floating point only when the plant's controllability matrix is well
+#: conditioned for them (Ackermann / Kautsky-Nichols lose digits with far-away poles).
+PLACEMENT_RTOL = 1e-3
+
+
 def check_dt(dt: float) -> float:
-    """The control period, s, in ``(0, 0.1]``."""
-    return check.number(dt, "dt", low=0.0, high=0.1, low_open=True, unit="s")
+    """The control period, s, in ``[MIN_DT, 0.1]``."""
+    return check.number(dt, "dt", low=MIN_DT, high=0.1, unit="s")
+
+
+def check_finite_model(models: AugmentedModels) -> None:
+    """Refuse a linearisation whose matrices are not finite (parameters at a singularity)."""
+    mats = (models.Ac_b, models.Bc_b, models.Ad_b, models.Bd_b, models.Ac_y, models.Bc_y,
+            models.Ad_y, models.Bd_y)  # fmt: skip
+    if not all(np.all(np.isfinite(m)) for m in mats):
+        raise GeerosInputError(
+            tr("the linear model is not finite with these parameters (a singular "
+               "combination: check the masses, inertias and R_m)",
+               "le modèle linéaire n'est pas fini avec ces paramètres (combinaison "
+               "singulière : vérifiez masses, inerties et R_m)")
+        )  # fmt: skip
+
+
+_LOOP_FR = {"balance": "d'équilibre", "yaw": "de lacet"}
 
 
 def check_controllable(models: AugmentedModels, method: str) -> None:
@@ -71,11 +100,18 @@ def check_controllable(models: AugmentedModels, method: str) -> None:
         # Relative rank test: the columns of the controllability matrix span very different
         # scales (B ~ 10 V^-1, A^3 B ~ 1e5), so normalise them first.
         norms = np.linalg.norm(C, axis=0)
-        if np.any(norms == 0.0) or np.linalg.matrix_rank(C / norms, tol=1e-9) < A.shape[0]:
+        if (
+            not np.all(np.isfinite(C))
+            or np.any(norms == 0.0)
+            or np.linalg.matrix_rank(C / norms, tol=1e-9) < A.shape[0]
+        ):
             raise GeerosInputError(
-                f"the {name} loop is not controllable with these parameters "
-                f"(check K_t, K_b and R_m: the voltage must reach the wheels)"
-            )
+                tr(f"the {name} loop is not controllable with these parameters "
+                   "(check K_t, K_b and R_m: the voltage must reach the wheels)",
+                   f"la boucle {_LOOP_FR[name]} n'est "
+                   "pas commandable avec ces paramètres (vérifiez K_t, K_b et R_m : la "
+                   "tension doit atteindre les roues)")
+            )  # fmt: skip
 
 
 def _as_complex_list(poles: Sequence[complex], what: str) -> np.ndarray:
@@ -84,7 +120,10 @@ def _as_complex_list(poles: Sequence[complex], what: str) -> np.ndarray:
     except (TypeError, ValueError):
         raise GeerosInputError(f"{what} poles must be numbers, got {poles!r}") from None
     if not np.all(np.isfinite(arr)):
-        raise GeerosInputError(f"{what} poles must be finite, got {arr.tolist()}")
+        raise GeerosInputError(
+            tr(f"{what} poles must be finite, got {arr.tolist()}",
+               f"les pôles ({what}) doivent être finis, reçu {arr.tolist()}")
+        )  # fmt: skip
     return arr
 
 
@@ -97,6 +136,12 @@ def check_poles(poles: Sequence[complex], n: int, what: str, domain: str) -> np.
         raise GeerosInputError(
             f"{what} poles: complex poles must come in conjugate pairs, got {fmt_poles(arr)}"
         )
+    if domain == "continuous" and np.any(np.abs(arr) > MAX_POLE_RAD_S):
+        raise GeerosInputError(
+            tr(f"{what} poles must have |s| <= {MAX_POLE_RAD_S:g} rad/s, got {fmt_poles(arr)}",
+               f"les pôles ({what}) doivent vérifier |s| <= {MAX_POLE_RAD_S:g} rad/s, reçu "
+               f"{fmt_poles(arr)}")
+        )  # fmt: skip
     if domain == "continuous" and np.any(arr.real >= 0):
         raise GeerosInputError(
             f"{what} poles must have a negative real part (s domain), got {fmt_poles(arr)}"

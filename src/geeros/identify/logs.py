@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from geeros.errors import GeerosInputError
+from geeros.fileio import MAX_LOG_BYTES, read_input_text
 from geeros.i18n import tr
 
 _DEG = math.pi / 180.0
@@ -265,12 +266,7 @@ def _numbers(path: Path, header: str, cells: Sequence[str], lines: np.ndarray) -
 
 
 def _split_lines(path: Path) -> list[tuple[int, list[str]]]:
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise LogError(tr(f"{path}: no such file", f"{path} : fichier introuvable")) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LogError(tr(f"{path}: cannot read: {exc}", f"{path} : illisible : {exc}")) from None
+    text = read_input_text(path, tr("log file", "fichier journal"), LogError, MAX_LOG_BYTES)
     rows = []
     for k, line in enumerate(text.split("\n"), start=1):
         line = line.rstrip("\r")

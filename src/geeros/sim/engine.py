@@ -74,6 +74,7 @@ from geeros.model.numeric import (
     states_of,
 )
 from geeros.params import PARAMETER_NAMES, ParameterSet, preset
+from geeros.sim import limits
 from geeros.sim.actuators import ActuatorConfig, Actuators
 from geeros.sim.disturbances import Payload, Push, disturbance_forces
 from geeros.sim.references import CommandTimeout, Profile
@@ -160,6 +161,11 @@ class SimConfig:
         configuration (``"auto"``). The results are the same.
     method, rtol, atol : str, float, float
         ``solve_ivp``'s method and tolerances for ``solver="adaptive"``.
+    max_memory : float or None
+        Ceiling of :func:`geeros.sim.limits.memory_estimate` checked by :func:`simulate`
+        before a run, bytes (default 2 GiB; ``None``: no ceiling). The other work limits
+        (duration <= 3,600 s, ``physics_dt`` >= 1e-5 s, <= 1,000 pushes and payloads) are
+        fixed: :mod:`geeros.sim.limits`.
     """
 
     params: ParameterSet | Sequence[ParameterSet] = field(default_factory=preset)
@@ -196,13 +202,17 @@ class SimConfig:
     backend: Backend = "auto"
     name: str = "custom"
     fast: bool | Literal["auto"] = "auto"
+    max_memory: float | None = limits.DEFAULT_MAX_MEMORY
 
     def __post_init__(self) -> None:
         # Refuse a bad field where it is set (the key named), not when a Simulation is built.
         for key, options in _CHOICES.items():
             check.choice(getattr(self, key), key, options)
-        for key in ("duration", "physics_dt", "control_dt"):
-            check.number(getattr(self, key), key, low=0.0, low_open=True, unit="s")
+        check.number(self.duration, "duration", low=0.0, low_open=True,
+                     high=limits.MAX_DURATION_S, unit="s")  # fmt: skip
+        check.number(self.physics_dt, "physics_dt", low=limits.MIN_PHYSICS_DT_S, high=0.1,
+                     unit="s")  # fmt: skip
+        check.number(self.control_dt, "control_dt", low=0.0, low_open=True, high=1.0, unit="s")
         for key in ("delay", "jitter"):
             check.number(getattr(self, key), key, low=0.0, unit="s")
         for key in ("rtol", "atol"):
@@ -217,7 +227,33 @@ class SimConfig:
         check.string(self.name, "name")
         if self.fast not in ("auto", True, False):
             check.fail("fast", f"fast = {self.fast!r} must be 'auto', True or False")
+        if self.max_memory is not None:
+            check.number(self.max_memory, "max_memory", low=0.0, low_open=True, unit="bytes")
+        for key, cls in (("pushes", Push), ("payloads", Payload)):
+            items = getattr(self, key)
+            if isinstance(items, str | bytes) or not isinstance(items, Sequence):
+                check.fail(key, f"{key} must be a sequence of {cls.__name__}, got "
+                                f"{type(items).__name__}")  # fmt: skip
+            bad = next((x for x in items if not isinstance(x, cls)), None)
+            if bad is not None:
+                check.fail(key, f"{key} must hold {cls.__name__} objects, got "
+                                f"{type(bad).__name__}")  # fmt: skip
+        for key, cls in (("sensors", SensorConfig), ("actuators", ActuatorConfig),
+                         ("program_constants", ProgramConstants), ("speed", Profile),
+                         ("yaw_rate", Profile)):  # fmt: skip
+            if not isinstance(getattr(self, key), cls):
+                check.fail(key, f"{key} must be a {cls.__name__}, got "
+                                f"{type(getattr(self, key)).__name__}")  # fmt: skip
+        if not isinstance(self.multipliers, Mapping):
+            check.fail("multipliers", "multipliers must be a mapping of name to number, got "
+                                      f"{type(self.multipliers).__name__}")  # fmt: skip
+        for key in ("controller_options", "estimator_options"):
+            if not isinstance(getattr(self, key), Mapping):
+                check.fail(key, f"{key} must be a mapping, got "
+                                f"{type(getattr(self, key)).__name__}")  # fmt: skip
+        _check_params_x0_controller(self)
         _timing(self)
+        limits.check_counts(self)
 
     def with_overrides(self, **changes: Any) -> SimConfig:
         """A copy with some fields changed.
@@ -328,6 +364,34 @@ class _TickKernels:
         P = self._ptr
         self._tick(self.n, P["x"], P["u"], P["w"], P["p"], P["h"], P["dx"], P["out"])
         return self.out.copy()
+
+
+def _check_params_x0_controller(c: SimConfig) -> None:
+    """The types and shapes of ``params``, ``x0`` and ``controller`` (named when wrong)."""
+    p = c.params
+    if not isinstance(p, ParameterSet):
+        if isinstance(p, str | bytes) or not isinstance(p, Sequence) or len(p) == 0:
+            check.fail("params", "params must be a ParameterSet or a non-empty sequence of "
+                                 f"them, got {type(p).__name__}")  # fmt: skip
+        bad = next((q for q in p if not isinstance(q, ParameterSet)), None)
+        if bad is not None:
+            check.fail("params", f"params must hold ParameterSet objects, got "
+                                 f"{type(bad).__name__}")  # fmt: skip
+    if c.x0 is not None:
+        n_x = 10 if c.variant == "inductance" else 8
+        x0 = check.array(c.x0, "x0")
+        if x0.ndim not in (1, 2) or x0.shape[-1] != n_x:
+            check.fail("x0", f"x0 must have shape ({n_x},) or (N, {n_x}) for the {c.variant} "
+                             f"variant, got {x0.shape}")  # fmt: skip
+    ctrl = c.controller
+    if isinstance(ctrl, str):
+        from geeros.control.controllers import CONTROLLERS
+
+        check.choice(ctrl, "controller", CONTROLLERS)
+    elif not all(callable(getattr(ctrl, m, None)) for m in ("reset", "step")):
+        check.fail("controller", "controller must be 'stock', 'lqr', 'place' or an object "
+                                 "with reset(n) and step(meas, ref, dt), got "
+                                 f"{type(ctrl).__name__}")  # fmt: skip
 
 
 def _timing(c: SimConfig) -> tuple[int, int]:
@@ -996,6 +1060,7 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         config = to_config()
     if n is not None:
         config = config.with_overrides(n=n)
+    limits.check_memory(config)  # before anything is allocated
     mode = config.fast if fast is None else fast
     if mode not in ("auto", True, False):
         raise GeerosInputError(f"fast = {mode!r}: use 'auto', True or False")

@@ -51,6 +51,7 @@ import numpy as np
 import scipy.linalg
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 
 #: The program's PI-form gains, in the order used here.
 GAIN_NAMES = ("Kpvx", "Kivx", "Kpomega", "Kiomega", "Kpxi", "Kixi")
@@ -337,6 +338,15 @@ class _Builder:
             self.Jx[:, j] = (model.imu(e, z8, h_imu) - model.imu(-e, z8, h_imu)) / (2 * eps)
             self.Jdx[:, j] = (model.imu(z8, e, h_imu) - model.imu(z8, -e, h_imu)) / (2 * eps)
         self.g = params.g
+        if self.sensors.accel_contamination and self.g <= 0.0:
+            raise GeerosInputError(
+                tr("parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
+                   "undefined without gravity; use g > 0, or sensors without accelerometer "
+                   "contamination (accel_contamination = false, or ideal)",
+                   "paramètre g = 0 : l'accéléromètre mesure en g (thetames = -f / g), "
+                   "indéfini sans pesanteur ; utilisez g > 0, ou des capteurs sans "
+                   "contamination de l'accéléromètre (accel_contamination = false, ou idéaux)")
+            )  # fmt: skip
         self.alpha = 1.0 - math.exp(-2.0 * math.pi * sc.lowpass_hz * self.T)
         pc = c.program_constants
         cpr = sc.counts_per_rev / (2.0 * math.pi)
@@ -470,6 +480,13 @@ class _Builder:
     def build(self, m: Mapping[str, float]) -> DigitalLoop:
         n = len(self.states)
         Phi, _ = self._step(np.eye(n), m)
+        if not np.all(np.isfinite(Phi)):
+            raise GeerosInputError(
+                tr("the simulated loop's linear map is not finite with these parameters and "
+                   "gains (numerically singular)",
+                   "l'application linéaire de la boucle simulée n'est pas finie avec ces "
+                   "paramètres et ces gains (numériquement singulière)")
+            )  # fmt: skip
         return DigitalLoop(Phi, self.states, self.T, dict(self.gains), dict(m), self)
 
     def margins(self, loop: DigitalLoop, which: str) -> LoopMargins:

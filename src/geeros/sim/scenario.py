@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -27,8 +26,11 @@ from geeros.control.controllers import CONTROLLERS, MULTIPLIERS, STOCK_GAINS
 from geeros.control.estimators import ESTIMATORS
 from geeros.control.program import START_MODES, ProgramConstants
 from geeros.errors import GeerosInputError, ScenarioError, ValidationError
+from geeros.fileio import parse_toml_input, read_input_text
+from geeros.i18n import tr
 from geeros.model.numeric import IX
 from geeros.params import from_table, parse_overrides
+from geeros.sim import limits
 from geeros.sim.actuators import ActuatorConfig
 from geeros.sim.disturbances import Payload, Push
 from geeros.sim.references import SPEED_SCALE, YAW_SCALE, Profile
@@ -118,10 +120,17 @@ class Scenario:
                 raise GeerosInputError(f"--seed {seed!r} must be a non-negative integer")
             changes["seed"] = seed
         if duration is not None:
-            if not (isinstance(duration, _NUM) and math.isfinite(duration) and duration > 0):
+            if not (
+                isinstance(duration, _NUM)
+                and math.isfinite(duration)
+                and 0 < duration <= limits.MAX_DURATION_S
+            ):
                 raise GeerosInputError(
-                    f"--duration {duration!r} must be a positive number of seconds"
-                )
+                    tr(f"--duration {duration!r} must be a number of seconds in (0, "
+                       f"{limits.MAX_DURATION_S:g}]",
+                       f"--duration {duration!r} doit être un nombre de secondes dans (0, "
+                       f"{limits.MAX_DURATION_S:g}]")
+                )  # fmt: skip
             changes["duration"] = float(duration)
         overrides = parse_overrides(list(set))
         if overrides:
@@ -156,16 +165,13 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         wrong type or out-of-range value (with the key path and its line).
     """
     p = resolve_path(path_or_name)
-    text = p.read_text(encoding="utf-8")
+    text = read_input_text(p, tr("scenario file", "fichier de scénario"), ScenarioError)
     return parse_scenario(text, source=str(p), path=p)
 
 
 def parse_scenario(text: str, source: str = "<string>", path: Path | None = None) -> Scenario:
     """Validate scenario TOML text (see :func:`load_scenario`)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+    data = parse_toml_input(text, source, ScenarioError)
     v = _Validator(text, source)
     return v.scenario(data, path)
 
@@ -279,7 +285,7 @@ class _Validator:
 
         top = self.table(data, (), ("scenario", "params", "model", "initial", "program",
                                     "controller", "estimator", "sensors", "actuators",
-                                    "setpoint", "disturbance"))  # fmt: skip
+                                    "setpoint", "disturbance", "limits"))  # fmt: skip
         if "scenario" not in top:
             raise self.error(("scenario",), "missing table [scenario] (name, duration)")
         sc = self.table(
@@ -299,7 +305,8 @@ class _Validator:
                 " '.' (it names the report's directory)",
             )
         cfg: dict[str, Any] = {"name": name}
-        cfg["duration"] = self.number(sc["duration"], ("scenario", "duration"), 0.0, 3600.0, True)
+        cfg["duration"] = self.number(sc["duration"], ("scenario", "duration"), 0.0,
+                                      limits.MAX_DURATION_S, True)  # fmt: skip
         cfg["seed"] = self.integer(sc.get("seed", 0), ("scenario", "seed"))
         desc = {
             k: self.string(sc.get(k, ""), ("scenario", k))
@@ -315,6 +322,7 @@ class _Validator:
         cfg["actuators"] = self.actuators(top.get("actuators", {}))
         cfg.update(self.setpoints(top.get("setpoint", {})))
         cfg.update(self.disturbances(top.get("disturbance", {})))
+        cfg.update(self.limits(top.get("limits", {})))
         try:
             config = SimConfig(**cfg)  # validates its fields and timing
         except ScenarioError:
@@ -322,6 +330,13 @@ class _Validator:
         except GeerosInputError as exc:
             raise ScenarioError(f"{self.source}: {exc}") from None
         return Scenario(name, desc["description_en"], desc["description_fr"], config, path, data)
+
+    def limits(self, table: Any) -> dict[str, Any]:
+        t = self.table(table, ("limits",), ("max_memory_mb",))
+        if "max_memory_mb" in t:
+            mb = self.number(t["max_memory_mb"], ("limits", "max_memory_mb"), 0.0, 1e9, True)
+            return {"max_memory": mb * 2**20}
+        return {}
 
     def params(self, table: Any) -> Any:
         if not isinstance(table, Mapping):
@@ -366,13 +381,14 @@ class _Validator:
                 t["method"], ("model", "method"), ("RK45", "DOP853", "Radau", "LSODA")
             )
         for key, low, high in (
-            ("physics_dt", 0.0, 0.1),
+            ("physics_dt", limits.MIN_PHYSICS_DT_S, 0.1),
             ("control_dt", 0.0, 1.0),
             ("rtol", 0.0, 1.0),
             ("atol", 0.0, 1.0),
         ):
             if key in t:
-                out[key] = self.number(t[key], ("model", key), low, high, strict_low=True)
+                strict = key != "physics_dt"
+                out[key] = self.number(t[key], ("model", key), low, high, strict_low=strict)
         for key in ("delay", "jitter"):
             if key in t:
                 out[key] = self.number(t[key], ("model", key), 0.0, 1.0)

@@ -71,8 +71,10 @@ from scipy.special import ndtr
 
 from geeros import robot
 from geeros.errors import GeerosInputError
+from geeros.i18n import tr
 from geeros.model.numeric import IX
 from geeros.params import PARAMETER_NAMES
+from geeros.sim.limits import MAX_SPEED_WINDOW
 
 #: The 16-bit registers' range and mpu9250.py's rounding (geeros.robot; as in _fastloop.c).
 _REG_MIN = float(-robot.IMU_REGISTER_SCALE)
@@ -181,7 +183,8 @@ class SensorConfig:
             for name in _SWITCHES:
                 object.__setattr__(self, name, False)
         checks = {
-            "counts_per_rev": self.counts_per_rev >= 1, "window": self.window >= 1,
+            "counts_per_rev": self.counts_per_rev >= 1,
+            "window": 1 <= self.window <= MAX_SPEED_WINDOW,
             "accel_noise_density": self.accel_noise_density >= 0,
             "gyro_noise_density": self.gyro_noise_density >= 0,
             "gyro_bias_std": self.gyro_bias_std >= 0,
@@ -195,11 +198,14 @@ class SensorConfig:
             "accel_offset_g": self.accel_offset_g is None
             or (math.isfinite(self.accel_offset_g) and abs(self.accel_offset_g) <= 0.5),
         }  # fmt: skip
-        for name, ok in checks.items():
-            if not ok:
-                raise GeerosInputError(f"sensors.{name} = {getattr(self, name)!r} is out of range")
         if isinstance(self.window, bool) or not isinstance(self.window, int):
             raise GeerosInputError(f"sensors.window = {self.window!r} must be an integer")
+        for name, ok in checks.items():
+            if not ok:
+                extra = f" (1 to {MAX_SPEED_WINDOW} periods)" if name == "window" else ""
+                raise GeerosInputError(
+                    f"sensors.{name} = {getattr(self, name)!r} is out of range{extra}"
+                )
 
     def with_switches(self, **switches: bool) -> SensorConfig:
         """A copy with some effects switched (e.g. ``noise=False`` for all noise)."""
@@ -342,6 +348,15 @@ class Sensors:
         p2 = np.broadcast_to(np.asarray(p, float).reshape(-1, len(PARAMETER_NAMES)),
                              (self.n, len(PARAMETER_NAMES)))  # fmt: skip
         self.R, self.W, self.g = p2[:, _I_R].copy(), p2[:, _I_W].copy(), p2[:, _G_INDEX].copy()
+        if self.config.accel_contamination and np.any(self.g <= 0.0):
+            raise GeerosInputError(
+                tr("parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
+                   "undefined without gravity; use g > 0, or sensors without accelerometer "
+                   "contamination (accel_contamination = false, or ideal)",
+                   "paramètre g = 0 : l'accéléromètre mesure en g (thetames = -f / g), "
+                   "indéfini sans pesanteur ; utilisez g > 0, ou des capteurs sans "
+                   "contamination de l'accéléromètre (accel_contamination = false, ou idéaux)")
+            )  # fmt: skip
         h = self.config.h_imu
         self.h_imu = p2[:, _I_A].copy() if h is None else np.full(self.n, float(h))
 

@@ -10,7 +10,6 @@ each one with its full signals.
 from __future__ import annotations
 
 import html
-import json
 import os
 import shutil
 from pathlib import Path
@@ -18,7 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from geeros.fileio import clean_stale_temp_dirs, replace_dir, temp_dir_beside, write_marker
+from geeros.fileio import (
+    clean_stale_temp_dirs,
+    json_text,
+    replace_dir,
+    temp_dir_beside,
+    write_marker,
+)
 from geeros.i18n import tr
 from geeros.study.chunk import METRICS
 from geeros.study.runner import wilson
@@ -207,7 +212,7 @@ def write_study_report(spec: StudySpec, cols: dict[str, np.ndarray], summary: di
             page = "report.html" if lang == "en" else "report.fr.html"
             other = "report.fr.html" if lang == "en" else "report.html"
             (tmp / page).write_text(_html(spec, cols, summary, figs, lang, other), encoding="utf-8")
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        (tmp / "summary.json").write_text(json_text(summary) + "\n", encoding="utf-8")
         write_marker(tmp, "study-report", [p.name for p in tmp.iterdir()])
         replace_dir(tmp, out)  # the study directory is ours (its manifest was checked)
     except BaseException:

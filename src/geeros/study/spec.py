@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -48,6 +47,8 @@ import numpy as np
 
 from geeros.control.controllers import MULTIPLIERS, STOCK_GAINS
 from geeros.errors import GeerosInputError, ParameterError, ScenarioError
+from geeros.fileio import parse_toml_input, read_input_text
+from geeros.i18n import tr
 from geeros.params import PARAMETER_NAMES
 from geeros.sim.scenario import (
     _INITIAL_KEYS,
@@ -177,28 +178,19 @@ def load_study(path: str | Path) -> StudySpec:
         with the key path and its line.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise StudyError(f"study file {str(p)!r}: {exc.strerror or exc}") from None
+    text = read_input_text(p, tr("study file", "fichier d'étude"), StudyError)
     return parse_study(text, source=str(p), where=p.parent)
 
 
 def parse_study(text: str, source: str = "<string>", where: Path | None = None) -> StudySpec:
     """Validate study TOML text (``where``: the folder a base scenario path is relative to)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"{source}: invalid TOML: {exc}") from None
+    data = parse_toml_input(text, source, StudyError)
     return _StudyValidator(text, source, where or Path.cwd()).study(data)
 
 
 def spec_from_texts(text: str, base_text: str, source: str = "<study>") -> StudySpec:
     """Rebuild a study from its own text and its base scenario's (as kept in its directory)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"{source}: invalid TOML: {exc}") from None
+    data = parse_toml_input(text, source, StudyError)
     return _StudyValidator(text, source, Path.cwd(), base_text=base_text).study(data)
 
 
@@ -288,7 +280,8 @@ class _StudyValidator(_Validator):
                         p = resolve_path(t["scenario"])
                     except ScenarioError as exc:
                         raise self.error(("base", "scenario"), str(exc)) from None
-                text, src = p.read_text(encoding="utf-8"), str(p)
+                what = tr("base scenario file", "fichier du scénario de base")
+                text, src = read_input_text(p, what, StudyError), str(p)
             try:
                 sc = parse_scenario(text, source=src)
             except ScenarioError as exc:
