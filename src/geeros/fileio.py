@@ -292,6 +292,66 @@ def json_text(value: Any, indent: int | None = 2, ensure_ascii: bool = False) ->
 MARKER_NAME = ".geeros-output.json"
 
 
+#: Longest name of an output directory or file: the file system's 255 bytes less room for
+#: the temporary names beside it (``.<name>.tmp-<pid>-<random>``).
+MAX_OUTPUT_NAME = 200
+
+
+def check_output_path(path: str | os.PathLike[str], what: str = "output path") -> Path:
+    """``path`` if geeros can create it (or replace it) as an output, else a
+    :class:`GeerosInputError` saying why, before anything is computed or written.
+
+    Refused: an empty path, a NUL byte, a name longer than :data:`MAX_OUTPUT_NAME` bytes, a
+    symbolic link (dangling or not: give the target itself), a path under a regular file,
+    and a nearest existing parent that is not a writable directory. Whether an existing
+    directory may be replaced is the caller's check (:func:`owned`).
+    """
+    text = os.fspath(path)
+    if not text or "\0" in text:
+        raise GeerosInputError(
+            tr(f"{what} {text!r} is empty or holds a NUL byte",
+               f"{what} {text!r} est vide ou contient un octet NUL")
+        )  # fmt: skip
+    p = Path(text)
+    long = next((part for part in p.parts if len(os.fsencode(part)) > MAX_OUTPUT_NAME), None)
+    if long is not None or len(os.fsencode(text)) > 3000:
+        raise GeerosInputError(
+            tr(f"{what} {text[:60]!r}...: a name is too long (at most {MAX_OUTPUT_NAME} bytes "
+               "per name, 3000 in all)",
+               f"{what} {text[:60]!r}... : un nom est trop long (au plus {MAX_OUTPUT_NAME} "
+               "octets par nom, 3000 en tout)")
+        )  # fmt: skip
+    try:
+        if p.is_symlink():
+            raise GeerosInputError(
+                tr(f"{what} {text!r} is a symbolic link; give the directory itself",
+                   f"{what} {text!r} est un lien symbolique ; donnez le dossier lui-même")
+            )  # fmt: skip
+        parent = p.absolute().parent
+        while not parent.exists():
+            if parent.is_symlink():  # a dangling link on the way
+                raise GeerosInputError(
+                    tr(f"{what} {text!r}: {str(parent)!r} is a dangling symbolic link",
+                       f"{what} {text!r} : {str(parent)!r} est un lien symbolique cassé")
+                )  # fmt: skip
+            parent = parent.parent
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        raise GeerosInputError(
+            tr(f"{what} {text!r}: {why}", f"{what} {text!r} : {why}")
+        ) from None  # fmt: skip
+    if not parent.is_dir():
+        raise GeerosInputError(
+            tr(f"{what} {text!r} is under {str(parent)!r}, which is a file, not a directory",
+               f"{what} {text!r} est sous {str(parent)!r}, qui est un fichier, pas un dossier")
+        )  # fmt: skip
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise GeerosInputError(tr(f"{what} {text!r}: {str(parent)!r} is not writable",
+                                  f"{what} {text!r} : {str(parent)!r} n'est pas accessible en "
+                                  "écriture"))  # fmt: skip
+    return p
+
+
 def write_marker(directory: Path, kind: str, files: list[str]) -> None:
     """Mark ``directory`` as written by geeros (``kind``, e.g. ``"report"``), listing its
     files: a later run may replace it only if it holds nothing else (:func:`owned`)."""

@@ -24,6 +24,7 @@ import control as ct
 import numpy as np
 from scipy.signal import BadCoefficients
 
+from geeros import validation as check
 from geeros.errors import GeerosInputError
 from geeros.model.numeric import INPUT_NAMES, IX, Equations, GeerosModel, Variant, states_of
 from geeros.params import ParameterSet
@@ -256,8 +257,8 @@ def linearize(
     6.81
     """
     model = GeerosModel(params, variant=variant, backend="numpy", equations=equations)
-    x0 = np.zeros(model.n_x) if x0 is None else np.asarray(x0, float)
-    u0 = np.zeros(2) if u0 is None else np.asarray(u0, float)
+    x0 = np.zeros(model.n_x) if x0 is None else check.array(x0, "x0", shape=(model.n_x,))
+    u0 = np.zeros(2) if u0 is None else check.array(u0, "u0", shape=(2,))
     dx = model.f(0.0, x0, u0)
     # Positions may drift at constant speed; the other derivatives must vanish.
     if np.max(np.abs(dx[4:])) > 1e-9:

@@ -462,7 +462,7 @@ def preset(name: str = DEFAULT_PRESET) -> ParameterSet:
     ParameterError
         If the name is not a preset.
     """
-    if name not in PRESETS:
+    if not isinstance(name, str) or name not in PRESETS:
         raise ParameterError(
             tr(f"unknown preset {name!r}; presets: ", f"jeu inconnu {name!r} ; jeux : ")
             + ", ".join(PRESETS)

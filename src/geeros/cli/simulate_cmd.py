@@ -219,9 +219,19 @@ def _run(args: argparse.Namespace) -> int:
 
     # 3. The report, all at once.
     sys.stderr.write(tr("writing the report...\n", "écriture du rapport...\n"))
-    files = write_report(
-        result, out_dir, lang=args.report_lang, scenario=scenario, animation=not args.no_animation
-    )
+    try:
+        files = write_report(
+            result, out_dir, lang=args.report_lang, scenario=scenario,
+            animation=not args.no_animation,
+        )  # fmt: skip
+    except OSError as exc:  # the directory cannot be written (nothing is left half-written)
+        why = exc.strerror or str(exc)
+        raise GeerosInputError(
+            tr(
+                f"cannot write the report in {str(out_dir)!r}: {why}",
+                f"impossible d'écrire le rapport dans {str(out_dir)!r} : {why}",
+            )
+        ) from None
     metrics = result.metrics()
     if args.format == "json":
         print(json_text(_json_summary(scenario.name, result, metrics, files, run_s)))

@@ -176,10 +176,44 @@ def params_array(params: ParameterSet | Sequence[ParameterSet] | np.ndarray) -> 
         return params.as_array()
     if isinstance(params, np.ndarray):
         arr = np.asarray(params, dtype=np.float64)
-    else:
+        if not np.all(np.isfinite(arr)):
+            raise GeerosInputError(tr("params: the parameter array must be finite",
+                                      "params : le tableau de paramètres doit être fini"))  # fmt: skip
+    elif (
+        isinstance(params, Sequence)
+        and not isinstance(params, str)
+        and len(params) > 0
+        and all(isinstance(p, ParameterSet) for p in params)
+    ):
         arr = np.stack([p.as_array() for p in params])
-    if arr.shape[-1] != len(PARAMETER_NAMES):
-        raise GeerosInputError(f"parameter array must end in {len(PARAMETER_NAMES)} values")
+    else:
+        raise GeerosInputError(
+            tr("params must be a ParameterSet, a non-empty sequence of them or an array, got "
+               f"{type(params).__name__}",
+               "params doit être un ParameterSet, une suite non vide de ParameterSet ou un "
+               f"tableau, reçu {type(params).__name__}")
+        )  # fmt: skip
+    if arr.ndim not in (1, 2) or arr.shape[-1] != len(PARAMETER_NAMES):
+        raise GeerosInputError(f"params: the parameter array must end in {len(PARAMETER_NAMES)} "
+                               f"values, got shape {arr.shape}")  # fmt: skip
+    return arr
+
+
+def batch_array(value: object, name: str, width: int) -> np.ndarray:
+    """``value`` as a finite float array of shape ``(width,)`` or ``(N, width)``, else a
+    :class:`GeerosInputError` naming ``name`` (the state ``x``, the input ``u``...)."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise GeerosInputError(tr(f"{name} must be an array of numbers",
+                                  f"{name} doit être un tableau de nombres")) from None  # fmt: skip
+    if arr.ndim not in (1, 2) or arr.shape[-1] != width:
+        raise GeerosInputError(tr(f"{name} must have shape ({width},) or (N, {width}), got "
+                                  f"{arr.shape}",
+                                  f"{name} doit être de forme ({width},) ou (N, {width}), reçu "
+                                  f"{arr.shape}"))  # fmt: skip
+    if not np.all(np.isfinite(arr)):
+        raise GeerosInputError(tr(f"{name} must be finite", f"{name} doit être fini"))
     return arr
 
 
@@ -352,12 +386,19 @@ class GeerosModel:
             Generalised disturbance forces ``[Q_theta_m, Q_theta, Q_psi]``, N m.
         """
         del t  # time-invariant
-        return rhs_kernel(self.equations, self.variant)(
-            np.asarray(x, float),
-            np.asarray(u, float),
-            _ZERO_W if w is None else np.asarray(w, float),
-            self.p,
-        )
+        xa = batch_array(x, "x", self.n_x)
+        ua = batch_array(u, "u", 2)
+        wa = _ZERO_W if w is None else batch_array(w, "w", 3)
+        try:
+            np.broadcast_shapes(xa.shape[:-1], ua.shape[:-1], wa.shape[:-1], self.p.shape[:-1])
+        except ValueError:
+            raise GeerosInputError(
+                tr(f"x {xa.shape}, u {ua.shape}, w {wa.shape} and the parameters "
+                   f"{self.p.shape} disagree on the number of robots",
+                   f"x {xa.shape}, u {ua.shape}, w {wa.shape} et les paramètres "
+                   f"{self.p.shape} ne donnent pas le même nombre de robots")
+            ) from None  # fmt: skip
+        return rhs_kernel(self.equations, self.variant)(xa, ua, wa, self.p)
 
     def jacobian(
         self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None

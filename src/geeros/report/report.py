@@ -392,15 +392,7 @@ def check_out_dir(out_dir: str | os.PathLike[str], kind: str = "report") -> Path
         If the path is a file or a link, or a non-empty directory that is not wholly a
         previous report.
     """
-    p = Path(out_dir)
-    if p.is_symlink():
-        raise GeerosInputError(
-            tr(
-                f"output path {str(p)!r} is a symbolic link; give the directory itself",
-                f"le chemin de sortie {str(p)!r} est un lien symbolique ; donnez le dossier"
-                " lui-même",
-            )
-        )
+    p = fileio.check_output_path(out_dir, tr("output path", "chemin de sortie"))
     if not p.exists():
         return p
     if not p.is_dir():

@@ -601,6 +601,9 @@ class Simulation:
         xiref_radps : float
             Yaw-rate set-point, rad/s (> 0 turning left).
         """
+        for value in (vxref_mps, xiref_radps):
+            if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+                raise GeerosInputError(f"set-points must be finite numbers, got {value!r:.40}")
         if not (math.isfinite(vxref_mps) and math.isfinite(xiref_radps)):
             raise GeerosInputError("set-points must be finite numbers")
         if self._commands is None:

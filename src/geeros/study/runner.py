@@ -34,7 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from geeros.fileio import atomic_write, write_text_atomic
+from geeros.fileio import atomic_write, check_output_path, write_text_atomic
+from geeros.i18n import tr
 from geeros.study.chunk import METRICS, run_chunk
 from geeros.study.plan import n_rounds, round_inputs
 from geeros.study.spec import StudyError, StudySpec
@@ -161,6 +162,7 @@ def check_study_dir(out_dir: Path, spec: StudySpec) -> dict[str, Any] | None:
         ``out_dir`` is a file, or a non-empty directory that holds something else (another
         study, or files that are not a study's).
     """
+    check_output_path(out_dir, tr("output path", "chemin de sortie"))
     if not out_dir.exists():
         return None
     if not out_dir.is_dir():
