@@ -177,8 +177,10 @@ def params_array(params: ParameterSet | Sequence[ParameterSet] | np.ndarray) -> 
     if isinstance(params, np.ndarray):
         arr = np.asarray(params, dtype=np.float64)
         if not np.all(np.isfinite(arr)):
-            raise GeerosInputError(tr("params: the parameter array must be finite",
-                                      "params : le tableau de paramètres doit être fini"))  # fmt: skip
+            raise GeerosInputError(
+                tr("params: the parameter array must be finite",
+                   "params : le tableau de paramètres doit être fini")
+            )  # fmt: skip
     elif (
         isinstance(params, Sequence)
         and not isinstance(params, str)
