@@ -171,7 +171,7 @@ def test_computation_delay_splits_the_period():
 
 
 def test_stepwise_api_start_references_push_and_multipliers():
-    sim = Simulation(SimConfig(start="command", duration=1e9, command_timeout=2.0))
+    sim = Simulation(SimConfig(start="command", duration=3600.0, command_timeout=2.0))
     rec = sim.step()
     assert not rec["running"][0] and rec["t"] == 0.0
     sim.start()

@@ -526,7 +526,12 @@ def load_toml(path: str | os.PathLike[str]) -> ParameterSet:
             tr(f"{p}: params must be a table [params], got {type(table).__name__}",
                f"{p} : params doit être une table [params], reçu {type(table).__name__}")
         )  # fmt: skip
-    return from_table(table, source=str(p))
+    try:
+        return from_table(table, source=str(p))
+    except ParameterError as exc:
+        if str(p) in str(exc):
+            raise
+        raise ParameterError(f"{p}: {exc}") from None
 
 
 def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:

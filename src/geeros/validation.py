@@ -57,7 +57,10 @@ def show(value: Any, limit: int = 80) -> str:
     """``repr(value)`` for a message, shortened: a huge integer by its digit count (its
     decimal form may not even be printable), anything else cut at ``limit`` characters."""
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
-        digits = math.floor(value.bit_length() * math.log10(2)) + 1
+        try:
+            digits = len(str(abs(value)))
+        except ValueError:  # over Python's 4300-digit conversion limit
+            digits = math.floor(value.bit_length() * math.log10(2)) + 1
         return tr(
             f"<an integer of about {digits} digits>", f"<un entier d'environ {digits} chiffres>"
         )

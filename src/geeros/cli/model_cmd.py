@@ -205,7 +205,8 @@ def evaluate(params: ParameterSet, states: dict[str, float], inputs: dict[str, f
         u = np.array([inputs.get("V_RD", 0.0), inputs.get("V_RG", 0.0)])
     model = GeerosModel(params, variant=variant, backend="numpy",  # type: ignore[arg-type]
                         equations=equations)  # type: ignore[arg-type]  # fmt: skip
-    dx = model.f(0.0, x, u)
+    with np.errstate(all="ignore"):  # an overflow is reported as a non-finite value
+        dx = model.f(0.0, x, u)
     return {
         "states": {nm: float(v) for nm, v in zip(names, x, strict=True)},
         "inputs": {"V_RD": float(u[0]), "V_RG": float(u[1])},

@@ -239,10 +239,13 @@ class SimConfig:
                 check.fail(key, f"{key} must hold {cls.__name__} objects, got "
                                 f"{type(bad).__name__}")  # fmt: skip
         for key, cls in (("sensors", SensorConfig), ("actuators", ActuatorConfig),
-                         ("program_constants", ProgramConstants), ("speed", Profile),
-                         ("yaw_rate", Profile)):  # fmt: skip
+                         ("program_constants", ProgramConstants)):  # fmt: skip
             if not isinstance(getattr(self, key), cls):
                 check.fail(key, f"{key} must be a {cls.__name__}, got "
+                                f"{type(getattr(self, key)).__name__}")  # fmt: skip
+        for key in ("speed", "yaw_rate"):  # a Profile, or any callable of t (Python engine)
+            if not (isinstance(getattr(self, key), Profile) or callable(getattr(self, key))):
+                check.fail(key, f"{key} must be a Profile or a function of t, got "
                                 f"{type(getattr(self, key)).__name__}")  # fmt: skip
         if not isinstance(self.multipliers, Mapping):
             check.fail("multipliers", "multipliers must be a mapping of name to number, got "
