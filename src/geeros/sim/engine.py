@@ -238,10 +238,13 @@ class SimConfig:
             if bad is not None:
                 check.fail(key, f"{key} must hold {cls.__name__} objects, got "
                                 f"{type(bad).__name__}")  # fmt: skip
-        for key, cls in (("sensors", SensorConfig), ("actuators", ActuatorConfig),
-                         ("program_constants", ProgramConstants)):  # fmt: skip
-            if not isinstance(getattr(self, key), cls):
-                check.fail(key, f"{key} must be a {cls.__name__}, got "
+        kinds: tuple[tuple[str, type], ...] = (
+            ("sensors", SensorConfig), ("actuators", ActuatorConfig),
+            ("program_constants", ProgramConstants),
+        )  # fmt: skip
+        for key, kind in kinds:
+            if not isinstance(getattr(self, key), kind):
+                check.fail(key, f"{key} must be a {kind.__name__}, got "
                                 f"{type(getattr(self, key)).__name__}")  # fmt: skip
         for key in ("speed", "yaw_rate"):  # a Profile, or any callable of t (Python engine)
             if not (isinstance(getattr(self, key), Profile) or callable(getattr(self, key))):
