@@ -75,7 +75,7 @@ CASES += [
 
 # --- SimConfig --------------------------------------------------------------------------------
 for key, bad in [
-    ("duration", NAN), ("duration", -1.0), ("duration", 36000.0), ("duration", "10"),
+    ("duration", NAN), ("duration", -1.0), ("duration", INF), ("duration", "10"),
     ("duration", HUGE), ("physics_dt", 1e-9), ("physics_dt", 0.0), ("physics_dt", NAN),
     ("control_dt", INF), ("control_dt", -0.01), ("n", 0), ("n", 2.5), ("n", HUGE),
     ("n", "3"), ("seed", -1), ("seed", HUGE), ("seed", 1.5), ("variant", "stiff"),
@@ -110,6 +110,8 @@ CASES += [
     ("simulate(n=-3)", lambda: geeros.simulate(geeros.SimConfig(duration=0.1), n=-3), "n"),
     ("simulate(fast=yes)", lambda: geeros.simulate(geeros.SimConfig(duration=0.1), fast="yes"),
      "fast"),
+    ("simulate(36000 s)", lambda: geeros.simulate(geeros.SimConfig(duration=36000.0)),
+     "duration"),
     ("simulate(1e5 robots)", lambda: geeros.simulate(geeros.SimConfig(duration=10.0), n=10**5),
      "max_memory"),
     ("simulate(3600 s x 1000)", lambda: geeros.simulate(geeros.SimConfig(duration=3600.0,

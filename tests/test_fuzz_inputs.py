@@ -185,8 +185,8 @@ def test_file_errors_say_what_and_where(tmp_path: Path, capsys: pytest.CaptureFi
     p.write_text('preset = "document"\nW = ' + "9" * 400 + "\n")
     refused(["design", "stock", "--params", str(p)], capsys, "W", "400 digits")  # fmt: skip
     s = tmp_path / "s.toml"
-    s.write_text(SCENARIO + "[params]\nW = " + "1" * 400 + "\n")
-    refused(["simulate", str(s)], capsys, "s.toml:5", "params.W")
+    s.write_text(SCENARIO + '[params]\npreset = "document"\nW = ' + "1" * 400 + "\n")
+    refused(["simulate", str(s)], capsys, "s.toml:6", "params", "W", "400 digits")
 
 
 def test_a_file_over_the_size_limit_is_refused_unread(tmp_path: Path) -> None:
@@ -267,7 +267,7 @@ def test_duration_cap_applies_to_the_option(
         refused(["simulate", "balance", "--duration", d, "--out", str(tmp_path / "o")], capsys,
                 "--duration")  # fmt: skip
     with pytest.raises(GeerosInputError, match="duration"):
-        geeros.SimConfig(duration=limits.MAX_DURATION_S * 1.001)
+        geeros.simulate(geeros.SimConfig(duration=limits.MAX_DURATION_S * 1.001))
 
 
 def test_memory_limit_and_the_option_that_lifts_it(

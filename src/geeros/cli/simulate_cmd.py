@@ -203,9 +203,9 @@ def _run(args: argparse.Namespace) -> int:
         mb = number(args.max_memory, "--max-memory", low=0.0, low_open=True, high=1e9,
                     unit="MiB", error=GeerosInputError)  # fmt: skip
         config = config.with_overrides(max_memory=mb * 2**20)
-    from geeros.sim.limits import check_memory
+    from geeros.sim.limits import check_run
 
-    check_memory(config)  # before anything is written
+    check_run(config)  # duration and memory, before anything is written
     out_dir = check_out_dir(Path(args.out) if args.out else Path("out") / scenario.name)
 
     # 2. The run, with progress on stderr when it is slow.

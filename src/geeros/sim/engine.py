@@ -164,8 +164,8 @@ class SimConfig:
     max_memory : float or None
         Ceiling of :func:`geeros.sim.limits.memory_estimate` checked by :func:`simulate`
         before a run, bytes (default 2 GiB; ``None``: no ceiling). The other work limits
-        (duration <= 3,600 s, ``physics_dt`` >= 1e-5 s, <= 1,000 pushes and payloads) are
-        fixed: :mod:`geeros.sim.limits`.
+        (``physics_dt`` >= 1e-5 s, <= 1,000 pushes and payloads; a whole run's duration
+        <= 3,600 s, checked by :func:`simulate`) are fixed: :mod:`geeros.sim.limits`.
     """
 
     params: ParameterSet | Sequence[ParameterSet] = field(default_factory=preset)
@@ -208,8 +208,9 @@ class SimConfig:
         # Refuse a bad field where it is set (the key named), not when a Simulation is built.
         for key, options in _CHOICES.items():
             check.choice(getattr(self, key), key, options)
-        check.number(self.duration, "duration", low=0.0, low_open=True,
-                     high=limits.MAX_DURATION_S, unit="s")  # fmt: skip
+        # A whole run's cap (3600 s) is simulate()'s (limits.check_run): the step-wise
+        # Simulation of the twin runs without an end.
+        check.number(self.duration, "duration", low=0.0, low_open=True, unit="s")
         check.number(self.physics_dt, "physics_dt", low=limits.MIN_PHYSICS_DT_S, high=0.1,
                      unit="s")  # fmt: skip
         check.number(self.control_dt, "control_dt", low=0.0, low_open=True, high=1.0, unit="s")
@@ -1069,7 +1070,7 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         config = to_config()
     if n is not None:
         config = config.with_overrides(n=n)
-    limits.check_memory(config)  # before anything is allocated
+    limits.check_run(config)  # duration and memory, before anything is allocated
     mode = config.fast if fast is None else fast
     if mode not in ("auto", True, False):
         raise GeerosInputError(f"fast = {mode!r}: use 'auto', True or False")

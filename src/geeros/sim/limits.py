@@ -2,14 +2,14 @@
 
 A run's cost grows with what a user can type: the duration, the physics step, the number
 of pushes, the number of robots. Each has a stated limit here, checked by
-:class:`geeros.sim.engine.SimConfig` and :func:`geeros.sim.engine.simulate` before any
-array is allocated, so a typo (``--duration 1e9``, ``physics_dt = 1e-9``) is a clear
-error instead of a machine brought down:
+:class:`geeros.sim.engine.SimConfig` and :func:`geeros.sim.engine.simulate`
+(:func:`check_run`) before any array is allocated, so a typo (``--duration 1e9``,
+``physics_dt = 1e-9``) is a clear error instead of a machine brought down:
 
 ========================== ============ =====================================================
 limit                      value        lifted by
 ========================== ============ =====================================================
-duration                   3,600 s      (fixed; split a longer run)
+duration of a whole run    3,600 s      (fixed; split a longer run)
 physics step               >= 1e-5 s    (fixed: 100 kHz, 100x the robot's IMU filter rate)
 physics steps per period   <= 10,000    (fixed)
 pushes, payloads           <= 1,000     (fixed, each)
@@ -104,6 +104,20 @@ def check_memory(config: Any, n: int | None = None) -> int:
                "[limits] max_memory_mb dans le scénario, ou SimConfig(max_memory=octets)")
         )  # fmt: skip
     return need
+
+
+def check_run(config: Any, n: int | None = None) -> int:
+    """What :func:`geeros.sim.engine.simulate` checks before a whole run: the duration
+    (at most :data:`MAX_DURATION_S`; a step-wise ``Simulation``, the twin's, has no end)
+    and the memory (:func:`check_memory`). Returns the memory estimate, bytes."""
+    if config.duration > MAX_DURATION_S:
+        raise GeerosInputError(
+            tr(f"duration = {config.duration:g} s: a run lasts at most {MAX_DURATION_S:g} s "
+               "(split a longer one)",
+               f"duration = {config.duration:g} s : une simulation dure au plus "
+               f"{MAX_DURATION_S:g} s (découpez-en une plus longue)")
+        )  # fmt: skip
+    return check_memory(config, n)
 
 
 def check_counts(config: Any) -> None:

@@ -16,6 +16,7 @@ or ``invalid`` when the engine refuses the robot's inputs, e.g. a drawn mass bel
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -71,7 +72,9 @@ def robot_config(spec: StudySpec, base: Any, inputs: Mapping[str, float], robot:
 
 def _batch_key(c: Any) -> str:
     """What must be equal for configurations to share one batch (per-robot fields blanked)."""
-    blank = c.with_overrides(
+    # The fields as a plain mapping (not a SimConfig: the placeholders would not validate).
+    blank = {f.name: getattr(c, f.name) for f in fields(c)}
+    blank.update(
         params=None, x0=None, n=None, robot_ids=None, multipliers={},
         controller_options={k: v for k, v in c.controller_options.items() if k != "gains"},
         pushes=tuple(_blank(q, "force_N") for q in c.pushes),
