@@ -137,8 +137,11 @@ class KalmanFilter:
         for name, value in (("sigma_theta", sigma_theta), ("sigma_gyro", sigma_gyro),
                             ("sigma_vx", sigma_vx), ("sigma_V", sigma_V),
                             ("sigma_state", sigma_state)):  # fmt: skip
-            if not (np.isfinite(value) and value > 0):
-                raise GeerosInputError(f"estimator {name} = {value!r} must be > 0")
+            # Squared in the covariances: 1e-6 to 1e6 keeps every product a finite float.
+            if isinstance(value, bool) or not (
+                isinstance(value, int | float | np.floating) and 1e-6 <= value <= 1e6
+            ):
+                raise GeerosInputError(f"estimator {name} = {value!r} must be in [1e-06, 1e+06]")
         plist = [params] if isinstance(params, ParameterSet) else list(params)
         keys = [tuple(p.as_array()) for p in plist]
         unique = list(dict.fromkeys(keys))
