@@ -390,3 +390,16 @@ def test_subprocess_exit_codes(argv: list[str]) -> None:
         strict_json(r.stdout)
     else:
         assert r.returncode == 2 and "error" in r.stderr
+
+
+def test_errata_paths_are_refused_before_the_derivation(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # These waited for the SymPy derivation (tens of seconds) before failing with a trace.
+    pytest.importorskip("sympy")
+    regular = tmp_path / "f"
+    regular.write_text("mine")
+    refused(["model", "errata", "--write", str(regular / "x")], capsys, "is a file")
+    refused(["model", "errata", "--check", "/dev/zero"], capsys, "/dev/zero")
+    refused(["model", "errata", "--check", str(tmp_path)], capsys, "directory")
+    assert regular.read_text() == "mine"

@@ -136,13 +136,16 @@ def cmd_equations(args: argparse.Namespace) -> int:
 def cmd_errata(args: argparse.Namespace) -> int:
     """Print, write or check the errata generated from the derivation."""
     _needs_sympy()
+    from geeros.fileio import check_output_path, read_input_text
     from geeros.model import printing
 
+    # The paths first: a bad one is refused before the derivation (tens of seconds).
+    what = tr("errata file", "fichier d'errata")
+    current = read_input_text(args.check, what) if args.check is not None else None
+    if args.write is not None:
+        check_output_path(args.write, what)
     text = printing.errata_markdown()
-    if args.check is not None:
-        from geeros.fileio import read_input_text
-
-        current = read_input_text(args.check, tr("errata file", "fichier d'errata"))
+    if current is not None:
         if current != text:
             sys.stderr.write(tr(f"{args.check} is stale: regenerate it with"
                                 f" geeros model errata --write {args.check}\n",

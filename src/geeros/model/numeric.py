@@ -202,8 +202,22 @@ def params_array(params: ParameterSet | Sequence[ParameterSet] | np.ndarray) -> 
 
 
 def batch_array(value: object, name: str, width: int) -> np.ndarray:
-    """``value`` as a finite float array of shape ``(width,)`` or ``(N, width)``, else a
-    :class:`GeerosInputError` naming ``name`` (the state ``x``, the input ``u``...)."""
+    """``value`` as a finite float array of shape ``(width,)`` or ``(N, width)``.
+
+    Parameters
+    ----------
+    value : array_like
+        What the caller gave.
+    name : str
+        The argument's name in messages (the state ``x``, the input ``u``...).
+    width : int
+        Length of the last axis.
+
+    Raises
+    ------
+    GeerosInputError
+        Not numbers, the wrong shape, or not finite; the message names ``name``.
+    """
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
