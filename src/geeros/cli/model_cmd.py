@@ -17,7 +17,6 @@ The parameter options (``--preset``, ``--params``, ``--set``) come from
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Iterable, Sequence
@@ -27,7 +26,7 @@ import numpy as np
 
 from geeros.cli.common import add_equations_option, add_param_options, params_from_args
 from geeros.errors import GeerosInputError
-from geeros.fileio import write_text_atomic
+from geeros.fileio import json_text, write_text_atomic
 from geeros.i18n import tr
 from geeros.params import ParameterSet
 
@@ -137,16 +136,16 @@ def cmd_equations(args: argparse.Namespace) -> int:
 def cmd_errata(args: argparse.Namespace) -> int:
     """Print, write or check the errata generated from the derivation."""
     _needs_sympy()
+    from geeros.fileio import check_output_path, read_input_text
     from geeros.model import printing
 
+    # The paths first: a bad one is refused before the derivation (tens of seconds).
+    what = tr("errata file", "fichier d'errata")
+    current = read_input_text(args.check, what) if args.check is not None else None
+    if args.write is not None:
+        check_output_path(args.write, what)
     text = printing.errata_markdown()
-    if args.check is not None:
-        try:
-            current = open(args.check, encoding="utf-8").read()
-        except OSError as exc:
-            raise GeerosInputError(tr(f"cannot read {args.check}: {exc.strerror}",
-                                      f"lecture impossible de {args.check} : {exc.strerror}")
-                                   ) from None  # fmt: skip
+    if current is not None:
         if current != text:
             sys.stderr.write(tr(f"{args.check} is stale: regenerate it with"
                                 f" geeros model errata --write {args.check}\n",
@@ -209,7 +208,8 @@ def evaluate(params: ParameterSet, states: dict[str, float], inputs: dict[str, f
         u = np.array([inputs.get("V_RD", 0.0), inputs.get("V_RG", 0.0)])
     model = GeerosModel(params, variant=variant, backend="numpy",  # type: ignore[arg-type]
                         equations=equations)  # type: ignore[arg-type]  # fmt: skip
-    dx = model.f(0.0, x, u)
+    with np.errstate(all="ignore"):  # an overflow is reported as a non-finite value
+        dx = model.f(0.0, x, u)
     return {
         "states": {nm: float(v) for nm, v in zip(names, x, strict=True)},
         "inputs": {"V_RD": float(u[0]), "V_RG": float(u[1])},
@@ -228,7 +228,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
                                ("input", "entrée"))  # fmt: skip
     result = evaluate(params, states, inputs, args.variant, args.equations)
     if args.format == "json":
-        write_output(json.dumps(result, indent=2))
+        write_output(json_text(result))
         return 0
     lines = [tr(f"Model {args.variant!r}, {args.equations} equations, parameters"
                 f" {params.name!r}",

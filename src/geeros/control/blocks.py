@@ -121,7 +121,7 @@ def augmented_models(params: ParameterSet, dt: float = 0.01) -> AugmentedModels:
     params : ParameterSet
         Physical parameters.
     dt : float
-        Control period (s), in ``(0, 0.1]``.
+        Control period (s), in ``[1e-4, 0.1]``.
 
     Returns
     -------

@@ -216,7 +216,7 @@ FIELD_CHECKS: dict[str, Callable[[Any, Any], str | None]] = {
     "yaw_rate": _profile, "pushes": lambda v, c: _events(Push, v, c),
     "payloads": lambda v, c: _events(Payload, v, c), "multipliers": _any,
     "command_timeout": _any, "fall_angle": _any, "backend": _ok("auto", "c"), "name": _any,
-    "fast": _any, "record": _record,
+    "fast": _any, "record": _record, "max_memory": _any,
 }  # fmt: skip
 #: Reasons worded for the user (the field first).
 _WORDING = {
