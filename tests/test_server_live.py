@@ -25,7 +25,8 @@ from websockets.asyncio.client import connect
 
 from geeros.server import protocol, schema
 from geeros.server.app import TwinServer
-from geeros.server.twin import Twin, TwinSettings, catalogue
+from geeros.server.process import TwinProcess
+from geeros.server.twin import TwinSettings, catalogue
 
 TEST_TIMEOUT_S = 60.0  # hard bound on one test's asyncio part
 
@@ -40,7 +41,7 @@ def run(coro: Awaitable[Any]) -> Any:
 @contextlib.asynccontextmanager
 async def serving(tmp_path: Path, **settings: Any) -> AsyncIterator[TwinServer]:
     cat = catalogue()
-    twin = Twin(cat.factory, TwinSettings(**settings), record_dir=tmp_path / "recordings")
+    twin = TwinProcess(cat.factory, TwinSettings(**settings), record_dir=tmp_path / "recordings")
     server = TwinServer(twin, cat.controllers, cat.presets, cat.scenarios, port=0)
     await server.start()
     try:
@@ -391,7 +392,7 @@ def test_static_cockpit_and_unbuilt_page(tmp_path: Path) -> None:
             async with session.get(server.url) as r:
                 assert r.status == 200 and "<html" in (await r.text()).lower()
         cat = catalogue()
-        twin = Twin(cat.factory, record_dir=tmp_path)
+        twin = TwinProcess(cat.factory, record_dir=tmp_path)
         bare = TwinServer(twin, cat.controllers, cat.presets, {}, port=0, static_dir=tmp_path)
         await bare.start()
         try:
@@ -479,7 +480,7 @@ def test_shared_socket_flag_quirk_when_asked(tmp_path: Path) -> None:
 
     async def scenario() -> None:
         cat = catalogue()
-        twin = Twin(cat.factory, TwinSettings(), record_dir=tmp_path / "recordings")
+        twin = TwinProcess(cat.factory, TwinSettings(), record_dir=tmp_path / "recordings")
         server = TwinServer(twin, cat.controllers, cat.presets, cat.scenarios, port=0,
                             shared_socket_flag=True)  # fmt: skip
         await server.start()

@@ -102,9 +102,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def run(args: argparse.Namespace) -> int:
-    """Serve until Ctrl-C or SIGTERM; 0 on a clean stop, 2 on bad options or a busy port."""
+    """Serve until Ctrl-C or SIGTERM; 0 on a clean stop, 1 if the twin failed, 2 on bad input."""
     from geeros.server.app import TwinServer, serve_until_signal
-    from geeros.server.twin import Twin, TwinSettings, catalogue
+    from geeros.server.process import TwinProcess
+    from geeros.server.twin import TwinSettings, catalogue
 
     logging.basicConfig(
         level=args.log_level.upper(),
@@ -141,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     settings = TwinSettings(controller=args.controller,
                             preset=None if params_file else args.preset, scenario=scenario,
                             equations=args.equations, params_file=params_file)  # fmt: skip
-    twin = Twin(cat.factory, settings, record_dir=args.record_dir)  # a bad scenario raises here
+    # The twin's own process starts here; a bad scenario raises here.
+    twin = TwinProcess(cat.factory, settings, record_dir=args.record_dir)
     server = TwinServer(twin, cat.controllers, cat.presets, cat.scenarios,
                         host=args.host, port=args.port,
                         shared_socket_flag=args.shared_socket_flag)  # fmt: skip
@@ -151,6 +153,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"{tr('Robot protocol', 'Protocole du robot')}: {srv.robot_url}", flush=True)
         print(tr("Press Ctrl-C to stop.", "Ctrl-C pour arrêter."), flush=True)
 
-    asyncio.run(serve_until_signal(server, announce))
+    try:
+        failure = asyncio.run(serve_until_signal(server, announce))
+    finally:
+        twin.stop_loop()  # idempotent: the child never outlives the command
+    if failure is not None:
+        print(tr(f"The twin failed: {failure}", f"Le jumeau a échoué : {failure}"),
+              file=sys.stderr, flush=True)  # fmt: skip
+        return 1
     print(tr("Twin stopped.", "Jumeau arrêté."), flush=True)
     return 0

@@ -1,12 +1,19 @@
 """The twin's HTTP server: the robot's protocol at ``/ws``, the cockpit channel at ``/twin``,
 the cockpit's static files at ``/`` (aiohttp).
 
-The real-time loop runs in its own thread (:class:`geeros.server.twin.Twin`); this module
-runs in the asyncio event loop and never blocks it: frames arrive through
-``call_soon_threadsafe``, are formatted once per broadcast (10 Hz for ``/ws``, 50 Hz for
-``/twin``) and handed to each client's bounded send queue. A slow client loses its
-oldest pending messages, never anyone else's, and never slows the twin. Commands go the
-other way through the twin's command queue.
+The real-time loop runs in its own process (:class:`geeros.server.process.TwinProcess`);
+this module runs in the asyncio event loop and never blocks it: frames arrive from the
+proxy's reader thread through ``call_soon_threadsafe``, are formatted once per broadcast
+(10 Hz for ``/ws``, 50 Hz for ``/twin``) and handed to each client's bounded send queue. A
+slow client loses its oldest pending messages, never anyone else's, and never slows the
+twin. Commands go the other way through the proxy.
+
+Whatever clients send, the cost stays bounded: each connection has a command budget
+(:data:`ROBOT_RATE`, :data:`TWIN_RATE`; messages beyond it are dropped unparsed), frames
+over :data:`~geeros.server.protocol.MAX_MESSAGE_BYTES` close the connection, HTTP headers
+must arrive within :data:`HEADER_TIMEOUT_S`, idle keep-alive connections close after
+:data:`KEEPALIVE_TIMEOUT_S`, and one address may hold at most
+:data:`MAX_CONNECTIONS_PER_ADDRESS` connections (beyond, an HTTP 503 with a message).
 
 ``docs/protocol.md`` specifies both channels.
 """
@@ -31,8 +38,9 @@ from aiohttp import WSMsgType, web
 from geeros import __version__, robot
 from geeros.errors import GeerosInputError
 from geeros.i18n import tr
-from geeros.server import DEFAULT_HOST, DEFAULT_PORT, protocol, schema
-from geeros.server.twin import Frame, Twin, TwinError, load_recording
+from geeros.server import DEFAULT_HOST, DEFAULT_PORT, limits, protocol, schema
+from geeros.server.process import TwinProcess
+from geeros.server.twin import Frame, TwinError
 
 log = logging.getLogger("geeros.server")
 
@@ -43,6 +51,11 @@ ROBOT_QUEUE = 10
 TWIN_QUEUE = 50
 #: At most this many "ignored message" log lines per connection and second.
 LOG_LINES_PER_S = 5
+#: Longest wait for the twin's answer to a cockpit command (s); a switch builds a
+#: simulation, which may compile kernels the first time.
+REPLY_TIMEOUT_S = 60.0
+#: Let the other connections run after this many messages read in a row from one.
+YIELD_EVERY = 16
 
 APP_KEY: web.AppKey[Hub] = web.AppKey("geeros_hub")
 
@@ -50,9 +63,12 @@ APP_KEY: web.AppKey[Hub] = web.AppKey("geeros_hub")
 class _Client:
     """One WebSocket peer with its bounded send queue (drop-oldest) and writer task."""
 
-    def __init__(self, ws: web.WebSocketResponse, maxsize: int, name: str) -> None:
+    def __init__(self, ws: web.WebSocketResponse, maxsize: int, name: str,
+                 budget: limits.RateLimit) -> None:  # fmt: skip
         self.ws = ws
         self.name = name
+        self.budget = budget
+        self.reads = 0
         self.queue: asyncio.Queue[str] = asyncio.Queue(maxsize)
         self.dropped = 0
         self._log_window = 0.0
@@ -72,7 +88,12 @@ class _Client:
                 await self.ws.send_str(await self.queue.get())
 
     def warn(self, message: str) -> None:
-        """Log an ignored message, rate-limited so that a flood cannot flood the log."""
+        """Log an ignored message, rate-limited so that a flood cannot flood the log.
+
+        ``message`` may quote what the client sent: it is logged with non-printable
+        characters (NUL, lone surrogates) escaped, as ``ascii()`` does.
+        """
+        message = _printable(message)
         now = time.monotonic()
         if now - self._log_window >= 1.0:
             if self._log_suppressed:
@@ -95,7 +116,7 @@ class Hub:
 
     Attributes
     ----------
-    twin : Twin
+    twin : TwinProcess
         The running twin.
     controllers, presets : list of str
         Names selectable from the cockpit.
@@ -107,7 +128,7 @@ class Hub:
         meanwhile are zeroed (off by default).
     """
 
-    twin: Twin
+    twin: TwinProcess
     controllers: list[str]
     presets: list[str]
     scenarios: dict[str, Path]
@@ -119,7 +140,7 @@ class Hub:
     shared_socket_flag: bool = False
     socket_ok: bool = True
 
-    # ---- TwinListener, called from the twin's thread: hand over, return at once.
+    # ---- TwinListener, called from the proxy's reader thread: hand over, return at once.
 
     def on_frame(self, frame: Frame, robot: bool, state: bool) -> None:
         loop = self.loop
@@ -184,16 +205,21 @@ def state_message(frame: Frame) -> dict[str, Any]:
 async def _robot_ws(request: web.Request) -> web.WebSocketResponse:
     """``/ws``: the robot's protocol."""
     hub = request.app[APP_KEY]
-    ws = web.WebSocketResponse(max_msg_size=protocol.MAX_MESSAGE_BYTES)
+    ws = _websocket()
     await ws.prepare(request)
-    client = _Client(ws, ROBOT_QUEUE, f"/ws {request.remote}")
+    budget = limits.RateLimit(limits.ROBOT_RATE_PER_S, limits.ROBOT_BURST)
+    client = _Client(ws, ROBOT_QUEUE, f"/ws {request.remote}", budget)
     hub.robot_clients.add(client)
     hub.socket_ok = True  # Geeros.py's open(): socketOK = True
     log.info("%s connected (%d robot-protocol clients)", client.name, len(hub.robot_clients))
     try:
         async for msg in ws:
             if msg.type in (WSMsgType.TEXT, WSMsgType.BINARY):
-                _robot_command(hub, client, msg.data)
+                if budget.allow():
+                    _robot_command(hub, client, msg.data)
+                else:
+                    client.warn(f"over {limits.ROBOT_RATE_PER_S:g} messages per second: dropped")
+                await _fair_share(client)
             elif msg.type == WSMsgType.ERROR:
                 log.warning("%s: connection closed: %s", client.name, ws.exception())
                 break
@@ -204,6 +230,28 @@ async def _robot_ws(request: web.Request) -> web.WebSocketResponse:
         await client.close()
         log.info("%s left (close code %s)", client.name, ws.close_code)
     return ws
+
+
+def _websocket() -> web.WebSocketResponse:
+    # aiohttp closes a frame of max_msg_size bytes or more; the limit is "over 64 KiB".
+    return web.WebSocketResponse(max_msg_size=protocol.MAX_MESSAGE_BYTES + 1,
+                                 heartbeat=limits.HEARTBEAT_S)  # fmt: skip
+
+
+async def _fair_share(client: _Client) -> None:
+    # aiohttp hands over buffered messages without suspending: after a few in a row from
+    # one connection, let the others (and the frames to send) run.
+    client.reads += 1
+    if client.reads % YIELD_EVERY == 0:
+        await asyncio.sleep(0)
+
+
+def _printable(text: str) -> str:
+    # Log lines and error texts quote client input: escape what a terminal or an encoder
+    # would choke on (NUL, control characters, lone surrogates).
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
@@ -230,9 +278,10 @@ def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
 async def _twin_ws(request: web.Request) -> web.WebSocketResponse:
     """``/twin``: the cockpit channel."""
     hub = request.app[APP_KEY]
-    ws = web.WebSocketResponse(max_msg_size=protocol.MAX_MESSAGE_BYTES)
+    ws = _websocket()
     await ws.prepare(request)
-    client = _Client(ws, TWIN_QUEUE, f"/twin {request.remote}")
+    budget = limits.RateLimit(limits.TWIN_RATE_PER_S, limits.TWIN_BURST)
+    client = _Client(ws, TWIN_QUEUE, f"/twin {request.remote}", budget)
     client.offer(schema.encode(hub.hello()))
     client.offer(schema.encode(state_message(hub.twin.frame)))
     hub.twin_clients.add(client)
@@ -240,10 +289,16 @@ async def _twin_ws(request: web.Request) -> web.WebSocketResponse:
     try:
         async for msg in ws:
             if msg.type in (WSMsgType.TEXT, WSMsgType.BINARY):
+                if not budget.allow():
+                    client.warn(f"over {limits.TWIN_RATE_PER_S:g} messages per second: dropped")
+                    client.offer(RATE_LIMITED)
+                    await _fair_share(client)
+                    continue
                 reply = await _twin_command(hub, msg.data)
                 if reply["type"] == "error":
                     client.warn(reply["message"])
                 client.offer(schema.encode(reply))
+                await _fair_share(client)
             elif msg.type == WSMsgType.ERROR:
                 log.warning("%s: connection closed: %s", client.name, ws.exception())
                 break
@@ -254,22 +309,30 @@ async def _twin_ws(request: web.Request) -> web.WebSocketResponse:
     return ws
 
 
+#: The answer to a ``/twin`` message beyond the connection's budget (encoded once).
+RATE_LIMITED = schema.encode(schema.error(
+    f"over {limits.TWIN_RATE_PER_S:g} messages per second (burst {limits.TWIN_BURST}): "
+    "message dropped"))  # fmt: skip
+
+
 async def _twin_command(hub: Hub, data: str | bytes) -> dict[str, Any]:
     """Carry out one cockpit command; the ``ack`` or ``error`` to send back."""
     try:
         cmd = schema.parse_client_message(data)
     except schema.SchemaError as exc:
-        return schema.error(str(exc), exc.request)
+        return schema.error(_printable(str(exc)), exc.request)
     try:
-        detail = await _dispatch(hub, cmd)
+        detail = await asyncio.wait_for(_dispatch(hub, cmd), REPLY_TIMEOUT_S)
     except GeerosInputError as exc:
-        return schema.error(f"{cmd.type}: {exc}", cmd.type)
+        return schema.error(_printable(f"{cmd.type}: {exc}"), cmd.type)
+    except TimeoutError:
+        return schema.error(f"{cmd.type}: the twin did not answer within "
+                            f"{REPLY_TIMEOUT_S:g} s", cmd.type)  # fmt: skip
     return schema.ack(cmd.type, detail)
 
 
 async def _dispatch(hub: Hub, cmd: schema.ClientCommand) -> dict[str, Any] | None:
     twin, a = hub.twin, cmd.args
-    loop = asyncio.get_running_loop()
     if cmd.type == "drive":
         # The cockpit drives in cm/s and deg/s, model sign (> 0 turning left).
         fut = twin.submit("drive", vxref_mps=robot.speed_from_dashboard(a["vref"]),
@@ -277,9 +340,8 @@ async def _dispatch(hub: Hub, cmd: schema.ClientCommand) -> dict[str, Any] | Non
     elif cmd.type in ("controller", "preset", "scenario"):
         return await _switch(hub, cmd.type, a["name"])
     elif cmd.type == "replay":
-        path = _recording_path(twin.record_dir, a["path"])
-        recording = await loop.run_in_executor(None, load_recording, path)
-        fut = twin.submit("replay", recording=recording)
+        # The twin's process reads the file (not its loop thread).
+        fut = twin.submit("replay", path=str(_recording_path(twin.record_dir, a["path"])))
     else:
         fut = twin.submit(cmd.type, **a)
     detail = await asyncio.wrap_future(fut)
@@ -289,9 +351,16 @@ async def _dispatch(hub: Hub, cmd: schema.ClientCommand) -> dict[str, Any] | Non
 def _recording_path(record_dir: Path, name: str) -> Path:
     """A recording's file, which must lie in the recordings directory."""
     base = record_dir.resolve()
-    path = (base / name).resolve()
+    refusal = TwinError(f"replay reads only .csv recordings in {base}; got {name[:200]!r}")
+    if "\x00" in name or not name.isprintable():
+        raise refusal  # no file name holds a NUL or a control character
+    try:
+        name.encode("utf-8")  # a lone surrogate names no file
+        path = (base / name).resolve()
+    except (ValueError, OSError):
+        raise refusal from None
     if base not in path.parents or path.suffix != ".csv":
-        raise TwinError(f"replay reads only .csv recordings in {base}; got {name!r}")
+        raise refusal
     return path
 
 
@@ -316,9 +385,9 @@ async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
         settings = twin.with_settings(scenario=str(hub.scenarios[name]), controller=None,
                                       preset=None)  # fmt: skip
     async with hub.swap_lock:
-        # Building a simulation takes milliseconds to seconds: never in the loop's thread.
-        core = await asyncio.get_running_loop().run_in_executor(None, twin.factory, settings)
-        detail = await asyncio.wrap_future(twin.submit("swap", core=core, settings=settings))
+        # The twin's process builds the simulation (milliseconds to seconds), never in
+        # its loop's thread, then swaps it in.
+        detail = await asyncio.wrap_future(twin.submit("switch", settings=settings))
     return detail
 
 
@@ -376,8 +445,8 @@ class TwinServer:
 
     Parameters
     ----------
-    twin : Twin
-        The twin (its loop is started by :meth:`start`).
+    twin : TwinProcess
+        The twin in its process (its loop is started by :meth:`start`).
     controllers, presets : sequence of str
         Names the cockpit may select.
     scenarios : mapping
@@ -386,11 +455,15 @@ class TwinServer:
         Where to listen (port 0: a free port, see :attr:`port`).
     static_dir : path
         The built cockpit.
+    shared_socket_flag : bool
+        Reproduce Geeros.py's single ``socketOK`` flag (see :class:`Hub`).
+    max_connections_per_address : int
+        Open connections one client address may hold; beyond, HTTP 503.
     """
 
     def __init__(
         self,
-        twin: Twin,
+        twin: TwinProcess,
         controllers: Sequence[str],
         presets: Sequence[str],
         scenarios: Mapping[str, Path],
@@ -398,6 +471,7 @@ class TwinServer:
         port: int = DEFAULT_PORT,
         static_dir: Path = STATIC_DIR,
         shared_socket_flag: bool = False,
+        max_connections_per_address: int = limits.MAX_CONNECTIONS_PER_ADDRESS,
     ) -> None:
         self.twin = twin
         self.hub = Hub(twin, list(controllers), list(presets), dict(scenarios),
@@ -405,6 +479,7 @@ class TwinServer:
         self.app = create_app(self.hub, static_dir)
         self.host = host
         self.port = port
+        self.connections = limits.ConnectionCounter(max_connections_per_address)
         self._runner: web.AppRunner | None = None
 
     async def start(self) -> None:
@@ -415,11 +490,13 @@ class TwinServer:
         GeerosInputError
             If the address is in use or cannot be bound.
         """
+        _raise_open_files_limit()
         self._runner = web.AppRunner(
-            self.app, handle_signals=False, access_log=None, shutdown_timeout=1.0
-        )
+            self.app, handle_signals=False, access_log=None, shutdown_timeout=1.0,
+            keepalive_timeout=limits.KEEPALIVE_TIMEOUT_S,
+        )  # fmt: skip
         await self._runner.setup()
-        site = web.TCPSite(self._runner, self.host, self.port)
+        site = limits.GuardedSite(self._runner, self.host, self.port, self.connections)
         try:
             await site.start()
         except OSError as exc:
@@ -436,10 +513,7 @@ class TwinServer:
                 tr(f"cannot listen on {self.host}:{self.port}: {exc.strerror}",
                    f"impossible d'écouter sur {self.host}:{self.port} : {exc.strerror}")
             ) from None  # fmt: skip
-        server = getattr(site, "_server", None)
-        sockets = getattr(server, "sockets", None) or []
-        if sockets:
-            self.port = int(sockets[0].getsockname()[1])
+        self.port = site.port
         self.twin.add_listener(self.hub)
         self.twin.start_loop()
 
@@ -464,17 +538,44 @@ class TwinServer:
         return f"ws://{host}:{self.port}/ws"
 
 
-async def serve_until_signal(server: TwinServer, announce: Callable[[TwinServer], None]) -> None:
-    """Start ``server``, call ``announce``, run until SIGINT or SIGTERM, stop cleanly."""
+def _raise_open_files_limit() -> None:
+    # Each connection is a file descriptor: allow as many as the system lets this user
+    # (1,000 clients would not fit in the usual soft limit of 1,024).
+    with contextlib.suppress(ImportError, ValueError, OSError):
+        import resource
+
+        soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+        if soft != resource.RLIM_INFINITY and (hard == resource.RLIM_INFINITY or soft < hard):
+            resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
+
+
+async def serve_until_signal(
+    server: TwinServer, announce: Callable[[TwinServer], None]
+) -> str | None:
+    """Start ``server``, call ``announce``, run until SIGINT or SIGTERM, stop cleanly.
+
+    Returns
+    -------
+    str or None
+        ``None`` after a signal; why, if the twin's process ended by itself (the server
+        then stops too: it has nothing left to serve).
+    """
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
+
+    def on_twin_exit(reason: str) -> None:
+        with contextlib.suppress(RuntimeError):  # the loop has closed
+            loop.call_soon_threadsafe(stop.set)
+
+    server.twin.on_exit(on_twin_exit)
     try:
         await server.start()
         announce(server)
         await stop.wait()
         log.info("stopping")
+        return server.twin.failure
     finally:
         await server.stop()
         for sig in (signal.SIGINT, signal.SIGTERM):

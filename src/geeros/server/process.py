@@ -1,0 +1,452 @@
+"""The twin in its own process: the real-time loop out of reach of the network's load.
+
+The asyncio server (:mod:`geeros.server.app`) parses, formats and sends every WebSocket
+message; in one process it shares the interpreter lock with the twin's loop, so that a
+busy network (a browser rendering the cockpit, a flooding client) delays the ticks.
+:class:`TwinProcess` runs :class:`~geeros.server.twin.Twin` (the state machine, its
+command handlers and its loop thread, unchanged) in a child process and is its proxy in
+the server's process, with the same surface the server uses: :meth:`TwinProcess.submit`
+(a future per command), :attr:`TwinProcess.frame`, :attr:`TwinProcess.stats`,
+listeners, :meth:`TwinProcess.start_loop` and :meth:`TwinProcess.stop_loop`.
+
+Transport. Commands go down a pipe, read by a receiver thread of the child that queues
+them for the next tick (the twin's own command queue). Frames, events, command replies
+and the child's log records come back through a :class:`multiprocessing.Queue`, whose
+feeder thread pickles and writes them, so that the loop thread never blocks on the pipe;
+a reader thread of the server process hands them to the listeners. If the server stops
+reading, the child drops frames beyond :data:`MAX_PENDING_FRAMES` (never replies or
+events). Commands that take milliseconds to seconds (``switch``: building a simulation
+for new settings; ``replay``: reading a recording) are prepared by the receiver thread,
+never by the loop.
+
+Life cycle. The child is started by the constructor, which waits for it to build the
+first core: a bad scenario or parameter file raises there, as the in-process twin did.
+It ignores SIGINT (Ctrl-C reaches the whole process group; the server stops it), stops
+cleanly on SIGTERM, and stops by itself when the server process disappears (end of file
+on its command pipe), so no orphan survives. An exception in the child is logged through
+the server's logging (with its traceback); if the child ends without being asked,
+:attr:`TwinProcess.failure` says why and the ``on_exit`` callbacks are called.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import contextlib
+import dataclasses
+import functools
+import itertools
+import logging
+import logging.handlers
+import multiprocessing
+import multiprocessing.connection
+import os
+import pickle
+import queue
+import signal
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from geeros.errors import GeerosInputError
+from geeros.server.twin import (
+    CONTROL_DT_S,
+    LATE_THRESHOLD_S,
+    CoreFactory,
+    Frame,
+    Twin,
+    TwinError,
+    TwinListener,
+    TwinSettings,
+    TwinStats,
+    load_recording,
+)
+
+log = logging.getLogger("geeros.server.process")
+
+#: Frames the child keeps queued for a server that does not read them (2 s at 50 Hz).
+MAX_PENDING_FRAMES = 100
+#: How long the constructor waits for the child's first core (s): the first start may
+#: compile the C kernels.
+START_TIMEOUT_S = 120.0
+#: How long :meth:`TwinProcess.stop_loop` waits for the child before terminating it (s).
+STOP_TIMEOUT_S = 10.0
+
+_Message = tuple[Any, ...]
+
+
+def _context() -> Any:
+    # forkserver: children forked from a small single-threaded server (the geeros modules
+    # preloaded there), never from the threaded server process; spawn elsewhere.
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["geeros.server.process"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
+class TwinProcess:
+    """A :class:`~geeros.server.twin.Twin` run in a child process, and its proxy here.
+
+    Parameters
+    ----------
+    factory : callable
+        Builds a core from :class:`~geeros.server.twin.TwinSettings`; must be picklable
+        (a module-level class or function, ``SimulationCore`` in production).
+    settings : TwinSettings, optional
+        The initial controller, preset and scenario.
+    record_dir : path
+        Where recordings are written; replay reads only from there.
+    dt : float
+        Control period (s).
+    late_threshold_s : float
+        Start lateness counted in ``stats.late_starts`` (s).
+
+    Raises
+    ------
+    GeerosInputError
+        The first core cannot be built (unknown controller, bad scenario file, ...).
+    TwinError
+        The child process did not start.
+    """
+
+    def __init__(
+        self,
+        factory: CoreFactory,
+        settings: TwinSettings | None = None,
+        *,
+        record_dir: str | os.PathLike[str] = "recordings",
+        dt: float = CONTROL_DT_S,
+        late_threshold_s: float = LATE_THRESHOLD_S,
+    ) -> None:
+        self.record_dir = Path(record_dir)
+        self.dt = dt
+        self.stats = TwinStats()
+        self.failure: str | None = None
+        self._listeners: list[TwinListener] = []
+        self._exit_callbacks: list[Callable[[str], None]] = []
+        self._futures: dict[int, concurrent.futures.Future[dict[str, Any]]] = {}
+        self._ids = itertools.count()
+        self._lock = threading.Lock()
+        self._stopping = False
+        self._closed = False
+        ctx = _context()
+        child_end, self._commands = ctx.Pipe(duplex=False)
+        self._events: Any = ctx.Queue()
+        level = logging.getLogger("geeros").getEffectiveLevel()
+        self._proc = ctx.Process(
+            target=_child_main,
+            args=(factory, settings or TwinSettings(), str(record_dir), dt, late_threshold_s,
+                  child_end, self._events, level),
+            name="geeros-twin",
+            daemon=True,
+        )  # fmt: skip
+        self._proc.start()
+        child_end.close()
+        try:
+            self._frame, self.settings = self._wait_ready()
+        except BaseException:
+            self._kill()
+            raise
+        self._reader = threading.Thread(target=self._read, name="geeros-twin-reader", daemon=True)
+        self._reader.start()
+        log.info("twin process started (pid %s)", self._proc.pid)
+
+    # ------------------------------------------------------------ the server's side
+
+    @property
+    def frame(self) -> Frame:
+        """The latest frame received from the child."""
+        return self._frame
+
+    @property
+    def pid(self) -> int | None:
+        """The child's process id."""
+        return self._proc.pid
+
+    @property
+    def alive(self) -> bool:
+        """Whether the child process runs."""
+        return self._proc.is_alive()
+
+    def add_listener(self, listener: TwinListener) -> None:
+        """Receive frames and events (called from the reader thread, must return at once)."""
+        self._listeners = [*self._listeners, listener]
+
+    def remove_listener(self, listener: TwinListener) -> None:
+        self._listeners = [x for x in self._listeners if x is not listener]
+
+    def on_exit(self, callback: Callable[[str], None]) -> None:
+        """Call ``callback(reason)`` from the reader thread if the child ends unasked."""
+        self._exit_callbacks.append(callback)
+
+    def with_settings(self, **changes: Any) -> TwinSettings:
+        """The current settings with some fields changed."""
+        return dataclasses.replace(self.settings, **changes)
+
+    def submit(self, kind: str, **args: Any) -> concurrent.futures.Future[dict[str, Any]]:
+        """Send a command to the twin; the future gives the ack detail or raises.
+
+        The kinds of :meth:`geeros.server.twin.Twin.submit`, except that ``swap`` and
+        ``replay`` take what the child prepares them from: ``switch`` (``settings``: the
+        child builds the core and swaps it in) and ``replay`` (``path`` of the recording).
+        """
+        future: concurrent.futures.Future[dict[str, Any]] = concurrent.futures.Future()
+        with self._lock:
+            if self._closed or not self._proc.is_alive():
+                future.set_exception(TwinError("the twin has stopped"))
+                return future
+            ident = next(self._ids)
+            self._futures[ident] = future
+            try:
+                self._commands.send(("cmd", ident, kind, args))
+            except (OSError, ValueError, pickle.PicklingError) as exc:
+                del self._futures[ident]
+                future.set_exception(TwinError(f"the twin cannot receive {kind!r}: {exc}"))
+        return future
+
+    def start_loop(self) -> None:
+        """Start the twin's real-time loop in the child."""
+        with self._lock:
+            self._commands.send(("start",))
+
+    def stop_loop(self, timeout: float = STOP_TIMEOUT_S) -> None:
+        """Stop the loop and the child (a recording is saved); idempotent."""
+        with self._lock:
+            if self._closed:
+                return
+            self._stopping = True
+            with contextlib.suppress(OSError, ValueError):
+                self._commands.send(("stop",))
+        self._proc.join(timeout)
+        if self._proc.is_alive():
+            log.error("the twin process did not stop within %.0f s: terminated", timeout)
+            self._kill()
+        self._reader.join(timeout)
+        self._close()
+
+    # ------------------------------------------------------------ internals
+
+    def _wait_ready(self) -> tuple[Frame, TwinSettings]:
+        waited = 0.0
+        while waited < START_TIMEOUT_S:
+            try:
+                msg = self._events.get(timeout=0.2)
+            except queue.Empty:
+                waited += 0.2
+                if not self._proc.is_alive():
+                    raise TwinError(
+                        f"the twin process ended at start (exit code {self._proc.exitcode})"
+                    ) from None
+                continue
+            if msg[0] == "log":
+                _log_record(msg[1])
+            elif msg[0] == "ready":
+                return msg[1], msg[2]
+            elif msg[0] == "init_error":
+                raise msg[1]
+        raise TwinError(f"the twin process did not start within {START_TIMEOUT_S:.0f} s")
+
+    def _read(self) -> None:
+        while True:
+            try:
+                msg = self._events.get(timeout=0.5)
+            except queue.Empty:
+                if self._proc.is_alive():
+                    continue
+                break
+            except (EOFError, OSError):
+                break
+            if not self._dispatch(msg):
+                break
+        reason = None
+        if not self._stopping:
+            code = self._proc.exitcode
+            reason = f"the twin process ended unexpectedly (exit code {code})"
+            self.failure = reason
+            log.error("%s; the server stops", reason)
+        self._fail_pending()
+        if reason is not None:
+            for callback in self._exit_callbacks:
+                callback(reason)
+
+    def _dispatch(self, msg: _Message) -> bool:
+        kind = msg[0]
+        if kind == "frame":
+            _, frame, robot, state, stats, settings = msg
+            self._frame, self.stats, self.settings = frame, stats, settings
+            for listener in self._listeners:
+                listener.on_frame(frame, robot, state)
+        elif kind == "event":
+            for listener in self._listeners:
+                listener.on_event(msg[1], msg[2])
+        elif kind == "reply":
+            _, ident, ok, payload = msg
+            with self._lock:
+                future = self._futures.pop(ident, None)
+            if future is not None:
+                if ok:
+                    future.set_result(payload)
+                else:
+                    future.set_exception(payload)
+        elif kind == "log":
+            _log_record(msg[1])
+        elif kind == "stopped":
+            self.stats = msg[1]
+            return False
+        return True
+
+    def _fail_pending(self) -> None:
+        with self._lock:
+            futures, self._futures = self._futures, {}
+        for future in futures.values():
+            future.set_exception(TwinError("the twin has stopped"))
+
+    def _kill(self) -> None:
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(2.0)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join(2.0)
+
+    def _close(self) -> None:
+        with self._lock:
+            self._closed = True
+            self._commands.close()
+        self._fail_pending()
+        self._events.close()
+        self._events.join_thread()
+
+
+def _log_record(record: logging.LogRecord) -> None:
+    logger = logging.getLogger(record.name)
+    if logger.isEnabledFor(record.levelno):
+        logger.handle(record)
+
+
+# ---------------------------------------------------------------- the child's side
+
+
+class _Forwarder:
+    """The child's listener and log sink: everything into the queue to the server."""
+
+    def __init__(self, out: Any, twin_ref: list[Twin]) -> None:
+        self.out = out
+        self._twin = twin_ref
+        self.frames_dropped = 0
+
+    def put_nowait(self, record: logging.LogRecord) -> None:  # QueueHandler's sink
+        self.out.put(("log", record))
+
+    def on_frame(self, frame: Frame, robot: bool, state: bool) -> None:
+        if self.out.qsize() > MAX_PENDING_FRAMES:
+            self.frames_dropped += 1  # the server is not reading: keep the period
+            return
+        twin = self._twin[0]
+        stats = dataclasses.replace(twin.stats, late_histogram=list(twin.stats.late_histogram))
+        self.out.put(("frame", frame, robot, state, stats, twin.settings))
+
+    def on_event(self, name: str, t: float) -> None:
+        self.out.put(("event", name, t))
+
+    def reply(self, ident: int, future: concurrent.futures.Future[dict[str, Any]]) -> None:
+        exc = future.exception()
+        if exc is None:
+            self.out.put(("reply", ident, True, future.result()))
+        else:
+            self.out.put(("reply", ident, False, _picklable(exc)))
+
+
+def _picklable(exc: BaseException) -> BaseException:
+    # What the server can unpickle: the exception itself, else its type and text.
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        return TwinError(f"{type(exc).__name__}: {exc}")
+    return exc
+
+
+def _child_main(
+    factory: CoreFactory,
+    settings: TwinSettings,
+    record_dir: str,
+    dt: float,
+    late_threshold_s: float,
+    commands: multiprocessing.connection.Connection,
+    out: Any,
+    level: int,
+) -> None:
+    """The twin process: build the twin, obey the server's commands, forward everything."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the server stops us
+    forwarder = _Forwarder(out, [])
+    root = logging.getLogger()
+    root.handlers = [logging.handlers.QueueHandler(forwarder)]  # type: ignore[arg-type]
+    root.setLevel(level)
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        twin = Twin(factory, settings, record_dir=record_dir, dt=dt,
+                    late_threshold_s=late_threshold_s)  # fmt: skip
+    except Exception as exc:
+        out.put(("init_error", _picklable(exc)))
+        out.close()
+        out.join_thread()
+        return
+    forwarder._twin.append(twin)
+    twin.add_listener(forwarder)
+    out.put(("ready", twin.frame, twin.settings))
+    receiver = threading.Thread(target=_receive, args=(twin, commands, forwarder, stop),
+                                name="geeros-twin-commands", daemon=True)  # fmt: skip
+    receiver.start()
+    stop.wait()
+    twin.stop_loop()
+    out.put(("stopped", twin.stats))
+    out.close()
+    out.join_thread()  # everything written before the process ends
+
+
+def _receive(
+    twin: Twin,
+    commands: multiprocessing.connection.Connection,
+    forwarder: _Forwarder,
+    stop: threading.Event,
+) -> None:
+    while not stop.is_set():
+        try:
+            if not commands.poll(0.5):
+                continue
+            msg = commands.recv()
+        except (EOFError, OSError):
+            logging.getLogger("geeros.server.process").warning(
+                "the server process has gone: the twin stops"
+            )
+            break
+        if msg[0] == "start":
+            twin.start_loop()
+        elif msg[0] == "stop":
+            break
+        elif msg[0] == "cmd":
+            _, ident, kind, args = msg
+            future = _prepare_and_submit(twin, kind, args)
+            future.add_done_callback(functools.partial(forwarder.reply, ident))
+    stop.set()
+
+
+def _prepare_and_submit(
+    twin: Twin, kind: str, args: dict[str, Any]
+) -> concurrent.futures.Future[dict[str, Any]]:
+    # Slow preparations here, in the receiver thread, never in the loop's.
+    try:
+        if kind == "switch":
+            settings = args["settings"]
+            return twin.submit("swap", core=twin.factory(settings), settings=settings)
+        if kind == "replay":
+            return twin.submit("replay", recording=load_recording(Path(args["path"])))
+        return twin.submit(kind, **args)
+    except Exception as exc:
+        if not isinstance(exc, GeerosInputError | ValueError | TypeError):
+            logging.getLogger("geeros.server.process").exception("twin command %r failed", kind)
+        failed: concurrent.futures.Future[dict[str, Any]] = concurrent.futures.Future()
+        failed.set_exception(exc)
+        return failed
