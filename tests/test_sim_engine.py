@@ -241,3 +241,25 @@ def test_sim_config_is_frozen():
 
     with pytest.raises(dataclasses.FrozenInstanceError):
         SimConfig().duration = 1.0  # type: ignore[misc]
+
+
+def test_finished_pushes_are_dropped_and_act_as_their_sum_meanwhile():
+    # Issue 10: 30,000 pushes (the twin's clients can send that many) made every later
+    # tick loop over all of them. A push is over once its interval has passed, and the
+    # generalised forces are linear in the force (disturbances.Push.generalised_forces),
+    # so 3,000 pushes of f at once act as one push of 3,000 f, and after they end
+    # nothing of them is left to loop over.
+    many = Simulation(SimConfig(duration=10.0))
+    one = Simulation(SimConfig(duration=10.0))
+    for _ in range(3000):
+        many.push(1e-3, 0.05)
+    one.push(3.0, 0.05)
+    for _ in range(20):  # 0.2 s: the pushes end after 5 ticks
+        a, b = many.step(), one.step()
+    # Rounding of a 3,000-term sum against one product: ~1e-13 relative, bound 1e-9.
+    np.testing.assert_allclose(a["theta"], b["theta"], rtol=1e-9, atol=1e-15)
+    assert abs(b["theta"][0]) > 1e-4  # the 3 N push did tilt the body
+    assert many._pushes == [] and sum(e.name == "push" for e in many.events) == 3000
+    many.push(1e-3, 0.05)  # a later push is announced and acts as before
+    many.step()
+    assert len(many._pushes) == 1 and sum(e.name == "push" for e in many.events) == 3001

@@ -566,6 +566,16 @@ class Simulation:
             Push(self.t, force_N, duration_s, height_m, direction, lateral_offset_m)
         )
 
+    def _drop_finished_pushes(self, t_end: float) -> None:
+        # A push over by the end of this period never acts again: drop it, so that a
+        # tick's cost depends on the pushes in progress, not on all those ever given
+        # (30,000 pushes from a client had halved the twin's speed, issue 10).
+        if not any(q.t + q.duration_s <= t_end for q in self._pushes):
+            return
+        keep = [j for j, q in enumerate(self._pushes) if q.t + q.duration_s > t_end]
+        self._pushes_announced = {k for k, j in enumerate(keep) if j in self._pushes_announced}
+        self._pushes = [self._pushes[j] for j in keep]
+
     def add_payload(self, mass_kg: float, height_m: float, offset_m: float = 0.0) -> None:
         """Put a payload on every robot at the next tick.
 
@@ -694,6 +704,7 @@ class Simulation:
                                 for i in range(n)]  # fmt: skip
         x = self.x
         w = disturbance_forces(self._pushes, self._payloads_on, t, t + T, x[:, IX.theta], self.p)
+        self._drop_finished_pushes(t + T)
         w_arr = np.zeros((n, 3)) if w is None else w
         sc = self.sensors.config
         need_imu = not sc.ideal and sc.accel_contamination and not self.sensors.imu_timed
