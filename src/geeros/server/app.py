@@ -246,9 +246,15 @@ async def _fair_share(client: _Client) -> None:
         await asyncio.sleep(0)
 
 
+#: Longest error text sent or logged about one client message (characters).
+MAX_ERROR_CHARS = 300
+
+
 def _printable(text: str) -> str:
     # Log lines and error texts quote client input: escape what a terminal or an encoder
-    # would choke on (NUL, control characters, lone surrogates).
+    # would choke on (NUL, control characters, lone surrogates), and keep them short.
+    if len(text) > MAX_ERROR_CHARS:
+        text = text[: MAX_ERROR_CHARS - 3] + "..."
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)

@@ -23,7 +23,8 @@ Decisions where the reference leaves room (documented in ``docs/protocol.md``):
   +-50 cm/s and +-360 deg/s. ``servoref`` is clipped to 20-70 deg. Gain multipliers must
   lie in [0, 100].
 * Unknown keys are ignored (the program ignores them); a message with no known key is
-  refused.
+  refused. An integer too large for a float (a 400-digit one) in a known key makes the
+  message invalid, as the program's ``float()`` would raise.
 
 >>> cmd = parse_robot_command('{"vref": 20, "xiref": "-30"}')
 >>> round(cmd.vxref_mps, 3), round(cmd.xiref_radps, 4)
@@ -85,7 +86,10 @@ GAIN_KEYS: dict[str, str] = {key: name for name, key in robot.MULTIPLIER_KEYS.it
 COMMAND_KEYS: tuple[str, ...] = ("vref", "xiref", "servoref", *GAIN_KEYS)
 
 # A plain decimal number as Python's float() reads it, without "nan", "inf" or "_".
-_NUMBER_TEXT = re.compile(r"\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*")
+# Spaces: the ASCII ones (re's \s also matches characters float() refuses, e.g. U+001F).
+_NUMBER_TEXT = re.compile(
+    r"[ \t\n\r\f\v]*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?[ \t\n\r\f\v]*", re.ASCII
+)
 
 
 class RobotMessageError(GeerosInputError):
@@ -150,11 +154,22 @@ def _number(key: str, value: object) -> float:
     if isinstance(value, bool) or value is None:
         raise RobotMessageError(f"{key!r} must be a number, got {json.dumps(value)}")
     if isinstance(value, int | float):
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # a 400-digit integer: the program's float() raises too
+            digits = len(str(abs(value)))  # JSON integers have at most 4,300 digits
+            raise RobotMessageError(
+                f"{key!r} is an integer of {digits} digits, out of range"
+            ) from None
     elif isinstance(value, str):
         if len(value) > 64 or not _NUMBER_TEXT.fullmatch(value):
             raise RobotMessageError(f"{key!r} must be a number, got the string {value[:40]!r}")
-        number = float(value)
+        try:
+            number = float(value)
+        except ValueError:
+            raise RobotMessageError(
+                f"{key!r} must be a number, got the string {value[:40]!r}"
+            ) from None
     else:
         raise RobotMessageError(f"{key!r} must be a number, got a {type(value).__name__}")
     if not math.isfinite(number):

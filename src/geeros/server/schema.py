@@ -175,9 +175,26 @@ def _record(obj: Mapping[str, Any]) -> dict[str, Any]:
     return {"action": _str(obj, "action", ("start", "stop"))}
 
 
+#: Longest recording name accepted by ``replay`` (characters; file systems allow 255).
+MAX_PATH_CHARS = 255
+
+
 def _replay(obj: Mapping[str, Any]) -> dict[str, Any]:
     _only(obj, ("path",))
-    return {"path": _str(obj, "path")}
+    path = _str(obj, "path")
+    if len(path) > MAX_PATH_CHARS or not path.isprintable() or not _encodable(path):
+        # NUL, control characters and lone surrogates name no file.
+        raise SchemaError(f"field 'path' must be a file name of at most {MAX_PATH_CHARS} "
+                          f"printable characters, got {_describe(path)}")  # fmt: skip
+    return {"path": path}
+
+
+def _encodable(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 CLIENT_TYPES: dict[str, Callable[[Mapping[str, Any]], dict[str, Any]]] = {
@@ -199,9 +216,22 @@ def _reject_constant(name: str) -> float:
     raise SchemaError(f"non-finite number {name} in the message")
 
 
+#: Longest integer literal accepted (digits): every integer of the schema is far smaller,
+#: and a longer one (a 400-digit integer) overflows a float.
+MAX_INTEGER_DIGITS = 20
+
+
+def _parse_int(text: str) -> int:
+    digits = len(text.lstrip("-"))
+    if digits > MAX_INTEGER_DIGITS:
+        raise SchemaError(f"integer of {digits} digits in the message (at most "
+                          f"{MAX_INTEGER_DIGITS})")  # fmt: skip
+    return int(text)
+
+
 def _envelope(text: str | bytes) -> tuple[dict[str, Any], str]:
     try:
-        obj = json.loads(text, parse_constant=_reject_constant)
+        obj = json.loads(text, parse_constant=_reject_constant, parse_int=_parse_int)
     except SchemaError:
         raise
     except (ValueError, UnicodeDecodeError, RecursionError):
@@ -216,7 +246,9 @@ def _check_envelope(obj: object) -> tuple[dict[str, Any], str]:
     if not isinstance(kind, str):
         raise SchemaError(f"field 'type' must be a string, got {_describe(kind)}")
     if obj.get("v") != VERSION or isinstance(obj.get("v"), bool):
-        raise SchemaError(f"unsupported protocol version {_describe(obj.get('v'))}", kind)
+        # The error names the request only if it is one (the client echoes it back).
+        request = kind if kind in CLIENT_TYPES else None
+        raise SchemaError(f"unsupported protocol version {_describe(obj.get('v'))}", request)
     return obj, kind
 
 
