@@ -9,11 +9,12 @@ slow client loses its oldest pending messages, never anyone else's, and never sl
 twin. Commands go the other way through the proxy.
 
 Whatever clients send, the cost stays bounded: each connection has a command budget
-(:data:`ROBOT_RATE`, :data:`TWIN_RATE`; messages beyond it are dropped unparsed), frames
+(:mod:`geeros.server.limits`; a message beyond it is dropped unparsed and the connection
+is not read for one budget interval, so TCP flow control slows the sender), frames
 over :data:`~geeros.server.protocol.MAX_MESSAGE_BYTES` close the connection, HTTP headers
-must arrive within :data:`HEADER_TIMEOUT_S`, idle keep-alive connections close after
-:data:`KEEPALIVE_TIMEOUT_S`, and one address may hold at most
-:data:`MAX_CONNECTIONS_PER_ADDRESS` connections (beyond, an HTTP 503 with a message).
+must arrive in time, idle keep-alive connections are closed, and one address may hold a
+limited number of connections (beyond, an HTTP 503 with a message); the figures are in
+:mod:`geeros.server.limits` and docs/protocol.md.
 
 ``docs/protocol.md`` specifies both channels.
 """
@@ -217,9 +218,10 @@ async def _robot_ws(request: web.Request) -> web.WebSocketResponse:
             if msg.type in (WSMsgType.TEXT, WSMsgType.BINARY):
                 if budget.allow():
                     _robot_command(hub, client, msg.data)
+                    await _fair_share(client)
                 else:
                     client.warn(f"over {limits.ROBOT_RATE_PER_S:g} messages per second: dropped")
-                await _fair_share(client)
+                    await budget.pause()
             elif msg.type == WSMsgType.ERROR:
                 log.warning("%s: connection closed: %s", client.name, ws.exception())
                 break
@@ -298,7 +300,7 @@ async def _twin_ws(request: web.Request) -> web.WebSocketResponse:
                 if not budget.allow():
                     client.warn(f"over {limits.TWIN_RATE_PER_S:g} messages per second: dropped")
                     client.offer(RATE_LIMITED)
-                    await _fair_share(client)
+                    await budget.pause()
                     continue
                 reply = await _twin_command(hub, msg.data)
                 if reply["type"] == "error":
@@ -465,6 +467,8 @@ class TwinServer:
         Reproduce Geeros.py's single ``socketOK`` flag (see :class:`Hub`).
     max_connections_per_address : int
         Open connections one client address may hold; beyond, HTTP 503.
+    header_timeout_s : float
+        Seconds a connection has to send its request headers; then HTTP 408 and close.
     """
 
     def __init__(
@@ -478,6 +482,7 @@ class TwinServer:
         static_dir: Path = STATIC_DIR,
         shared_socket_flag: bool = False,
         max_connections_per_address: int = limits.MAX_CONNECTIONS_PER_ADDRESS,
+        header_timeout_s: float = limits.HEADER_TIMEOUT_S,
     ) -> None:
         self.twin = twin
         self.hub = Hub(twin, list(controllers), list(presets), dict(scenarios),
@@ -486,6 +491,7 @@ class TwinServer:
         self.host = host
         self.port = port
         self.connections = limits.ConnectionCounter(max_connections_per_address)
+        self.header_timeout_s = header_timeout_s
         self._runner: web.AppRunner | None = None
 
     async def start(self) -> None:
@@ -502,7 +508,8 @@ class TwinServer:
             keepalive_timeout=limits.KEEPALIVE_TIMEOUT_S,
         )  # fmt: skip
         await self._runner.setup()
-        site = limits.GuardedSite(self._runner, self.host, self.port, self.connections)
+        site = limits.GuardedSite(self._runner, self.host, self.port, self.connections,
+                                  self.header_timeout_s)  # fmt: skip
         try:
             await site.start()
         except OSError as exc:

@@ -1,8 +1,9 @@
 """What any client may cost the server: command budgets, HTTP timeouts, connections per address.
 
 * :class:`RateLimit`: a token bucket per connection; a message beyond the budget is
-  dropped before it is parsed, so a flooding client costs the server little more than
-  reading its frames (docs/protocol.md gives the figures).
+  dropped before it is parsed and the connection is not read for one budget interval,
+  so a flooding client is slowed down by TCP flow control instead of costing the server
+  CPU (docs/protocol.md gives the figures).
 * :class:`GuardedSite`: aiohttp's TCP site whose connections pass through
   :class:`_GuardedProtocol`: at most :data:`MAX_CONNECTIONS_PER_ADDRESS` open connections
   per client address (beyond, an HTTP 503 with a message, then close), and the request's
@@ -69,6 +70,11 @@ class RateLimit:
             return True
         self.dropped += 1
         return False
+
+    async def pause(self) -> None:
+        """Wait one budget interval (``1 / rate``): after a drop, read nothing meanwhile,
+        so that a flooding client waits on TCP flow control instead of costing CPU."""
+        await asyncio.sleep(1.0 / self.rate)
 
 
 class ConnectionCounter:

@@ -71,6 +71,15 @@ MAX_PENDING_FRAMES = 100
 START_TIMEOUT_S = 120.0
 #: How long :meth:`TwinProcess.stop_loop` waits for the child before terminating it (s).
 STOP_TIMEOUT_S = 10.0
+#: The twin's process asks the kernel for a real-time round-robin priority: its loop needs
+#: about 0.5 ms every 10 ms on time whatever else loads the machine (at normal priority,
+#: with a browser and other programs busy on 2 cores, 4 to 11 % of the deadlines were
+#: missed; at this priority, under 0.1 %). The kernel keeps 5 % of each second for
+#: ordinary programs (sched_rt_runtime_us), and the loop sleeps between ticks. Refused
+#: without the privilege (CAP_SYS_NICE, or RLIMIT_RTPRIO): then a lower niceness is
+#: tried, then the server's priority is kept; the log says which.
+TWIN_RT_PRIORITY = 10
+TWIN_NICENESS = -10
 
 _Message = tuple[Any, ...]
 
@@ -358,6 +367,32 @@ class _Forwarder:
             self.out.put(("reply", ident, False, _picklable(exc)))
 
 
+def _raise_priority() -> None:
+    child_log = logging.getLogger("geeros.server.process")
+    try:
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(TWIN_RT_PRIORITY))
+    except (OSError, AttributeError):
+        pass
+    else:
+        child_log.info("the twin runs at real-time priority %d (SCHED_RR)", TWIN_RT_PRIORITY)
+        return
+    try:
+        if os.getpriority(os.PRIO_PROCESS, 0) > TWIN_NICENESS:
+            os.setpriority(os.PRIO_PROCESS, 0, TWIN_NICENESS)
+    except (OSError, AttributeError) as exc:
+        child_log.info("the twin runs at normal priority (real-time priority and niceness "
+                       "%d refused: %s)", TWIN_NICENESS, getattr(exc, "strerror", exc))  # fmt: skip
+    else:
+        child_log.info("the twin runs at niceness %d", os.getpriority(os.PRIO_PROCESS, 0))
+
+
+def _normal_priority() -> None:
+    # This thread only (Linux schedules threads apart): slow preparations (building a
+    # simulation for a switch) must not hold a core at real-time priority.
+    with contextlib.suppress(OSError, AttributeError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
 def _picklable(exc: BaseException) -> BaseException:
     # What the server can unpickle: the exception itself, else its type and text.
     try:
@@ -383,8 +418,11 @@ def _child_main(
     root = logging.getLogger()
     root.handlers = [logging.handlers.QueueHandler(forwarder)]  # type: ignore[arg-type]
     root.setLevel(level)
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    _raise_priority()  # before any thread starts: they inherit it
+    # The main thread starts and stops the loop (the loop thread inherits its real-time
+    # priority); the receiver thread and SIGTERM ask it to.
+    control: queue.SimpleQueue[str] = queue.SimpleQueue()
+    signal.signal(signal.SIGTERM, lambda *_: control.put("stop"))
     try:
         twin = Twin(factory, settings, record_dir=record_dir, dt=dt,
                     late_threshold_s=late_threshold_s)  # fmt: skip
@@ -396,10 +434,18 @@ def _child_main(
     forwarder._twin.append(twin)
     twin.add_listener(forwarder)
     out.put(("ready", twin.frame, twin.settings))
-    receiver = threading.Thread(target=_receive, args=(twin, commands, forwarder, stop),
+    receiver = threading.Thread(target=_receive, args=(twin, commands, forwarder, control),
                                 name="geeros-twin-commands", daemon=True)  # fmt: skip
     receiver.start()
-    stop.wait()
+    while True:
+        try:
+            action = control.get(timeout=0.5)
+        except queue.Empty:
+            continue
+        if action == "start":
+            twin.start_loop()
+        else:
+            break
     twin.stop_loop()
     out.put(("stopped", twin.stats))
     out.close()
@@ -410,9 +456,10 @@ def _receive(
     twin: Twin,
     commands: multiprocessing.connection.Connection,
     forwarder: _Forwarder,
-    stop: threading.Event,
+    control: queue.SimpleQueue[str],
 ) -> None:
-    while not stop.is_set():
+    _normal_priority()
+    while True:
         try:
             if not commands.poll(0.5):
                 continue
@@ -423,14 +470,14 @@ def _receive(
             )
             break
         if msg[0] == "start":
-            twin.start_loop()
+            control.put("start")
         elif msg[0] == "stop":
             break
         elif msg[0] == "cmd":
             _, ident, kind, args = msg
             future = _prepare_and_submit(twin, kind, args)
             future.add_done_callback(functools.partial(forwarder.reply, ident))
-    stop.set()
+    control.put("stop")
 
 
 def _prepare_and_submit(
