@@ -468,3 +468,29 @@ def test_the_twin_process_stops_when_the_server_is_killed(tmp_path: Path) -> Non
         if proc.poll() is None:
             proc.kill()
             proc.wait(10)
+
+
+def test_the_documented_limits_are_the_servers() -> None:
+    # docs/protocol.md states the budgets, the cap and the timeouts as figures: they
+    # must be the ones geeros.server.limits applies.
+    doc = (REPO / "docs" / "protocol.md").read_text(encoding="utf-8")
+    figures = [
+        f"may send {limits.ROBOT_RATE_PER_S:g} messages per second, in bursts of up to "
+        f"{limits.ROBOT_BURST}",
+        f"for {1e3 / limits.ROBOT_RATE_PER_S:g} ms",
+        f"may send {limits.TWIN_RATE_PER_S:g}\nmessages per second, in bursts of up to "
+        f"{limits.TWIN_BURST}",
+        f"for {1e3 / limits.TWIN_RATE_PER_S:g} ms",
+        f"at most {limits.MAX_CONNECTIONS_PER_ADDRESS:,} open connections",
+        f"(at most {limits.MAX_CONNECTIONS_PER_ADDRESS})",
+        f"has {limits.HEADER_TIMEOUT_S:g} s to send its complete HTTP request headers",
+        f"closed after {limits.KEEPALIVE_TIMEOUT_S:g} s",
+        f"pinged every {limits.HEARTBEAT_S:g} s",
+        f"within {limits.HEARTBEAT_S / 2:g} s",
+        f"up to 64 KiB ({protocol.MAX_MESSAGE_BYTES:,} bytes)",
+        f"integers of more than {schema.MAX_INTEGER_DIGITS}\ndigits",
+        f"at most {schema.MAX_PATH_CHARS} printable characters",
+    ]
+    flat = " ".join(doc.split())
+    for figure in figures:
+        assert " ".join(figure.split()) in flat, figure
