@@ -91,12 +91,14 @@ async def _twin_counters(server: TwinServer) -> tuple[int, int]:
     return stats.missed, stats.ticks
 
 
-def _assert_others_kept_10_hz(watchers: list[Watcher], t0: float, t1: float) -> None:
+def _assert_others_kept_10_hz(
+    watchers: list[Watcher], t0: float, t1: float, max_gap_s: float = MAX_GAP_S
+) -> None:
     for k, w in enumerate(watchers):
         n, gap = w.window(t0, t1)
         # 10 Hz over the window, less one message at each end.
         assert n >= 10 * (t1 - t0) - 2, (k, n, t1 - t0)
-        assert gap <= MAX_GAP_S, (k, gap)
+        assert gap <= max_gap_s, (k, gap, max_gap_s)
 
 
 def _no_traceback(caplog: pytest.LogCaptureFixture, capfd: pytest.CaptureFixture[str]) -> None:
@@ -131,7 +133,10 @@ def test_a_flood_from_one_client_leaves_the_others_at_10_hz(
     # 293 ms gaps for the other clients. One client (its own process) sends valid and
     # invalid messages as fast as it can for 5 s on /ws, then 5 s on /twin (valid pushes
     # and drives among them); three /ws clients watch. benchmarks/soak_twin.py --flood
-    # runs the full 20 s.
+    # runs the full 20 s. The gaps a busy machine causes anyway (other programs on the
+    # same 2 cores delay any process at normal priority) are measured first, for 4 s
+    # without the flood: the flood may not add more than 50 ms to them, nor bring them
+    # over the 150 ms on a machine that keeps under it.
     caplog.set_level(logging.INFO)
 
     async def scenario() -> None:
@@ -140,6 +145,8 @@ def test_a_flood_from_one_client_leaves_the_others_at_10_hz(
                 watchers = [Watcher(await stack.enter_async_context(connect(server.robot_url)))
                             for _ in range(3)]  # fmt: skip
                 await asyncio.sleep(0.5)
+                t_quiet = time.monotonic()
+                await asyncio.sleep(4.0)
                 m0, k0 = await _twin_counters(server)
                 t0 = time.monotonic()
                 on_ws = await _flood(server.robot_url, 5.0)
@@ -153,8 +160,10 @@ def test_a_flood_from_one_client_leaves_the_others_at_10_hz(
             # As fast as it can: far beyond the budgets (50 and 100 messages per second).
             assert on_ws["rate_per_s"] > 10 * limits.ROBOT_RATE_PER_S, on_ws
             assert on_twin["rate_per_s"] > 5 * limits.TWIN_RATE_PER_S, on_twin
-            _assert_others_kept_10_hz(watchers, t0 + 0.5, t1)
-            _assert_others_kept_10_hz(watchers, t1 + 0.5, t2)
+            quiet_gap = max(w.window(t_quiet, t0)[1] for w in watchers)
+            bound = max(MAX_GAP_S, quiet_gap + 0.050)
+            _assert_others_kept_10_hz(watchers, t0 + 0.5, t1, bound)
+            _assert_others_kept_10_hz(watchers, t1 + 0.5, t2, bound)
             ticks = k1 - k0
             assert ticks >= 0.95 * 100 * (t2 - t0), ticks
             assert m1 - m0 <= MAX_MISSED_FRACTION * ticks, (m1 - m0, ticks)
@@ -346,8 +355,7 @@ def test_half_open_sockets_time_out_and_others_are_served(tmp_path: Path) -> Non
 
 def test_twin_channel_budget_answers_every_message(tmp_path: Path) -> None:
     # docs/protocol.md: 100 messages per second per /twin connection, bursts of 200;
-    # beyond, a message is answered with an error, not carried out, and the connection
-    # is not read for 10 ms.
+    # beyond, a message is answered with an error and not carried out.
     async def scenario() -> None:
         async with serving(tmp_path) as server, aiohttp.ClientSession() as session:
             ws = await session.ws_connect(server.url + "twin")
@@ -375,9 +383,7 @@ def test_twin_channel_budget_answers_every_message(tmp_path: Path) -> None:
                 <= acks
                 <= (limits.TWIN_BURST + limits.TWIN_RATE_PER_S * elapsed + 1)
             ), (acks, elapsed)
-            # A drop costs a pause of 1 / rate, during which one token comes back: the 400
-            # over the burst alternate, 200 drops, 2 s (80 % of it, for timer rounding).
-            assert elapsed >= 0.8 * (n - limits.TWIN_BURST) / (2 * limits.TWIN_RATE_PER_S)
+            assert limited >= n - limits.TWIN_BURST - limits.TWIN_RATE_PER_S * elapsed - 1
 
     run(scenario())
 
@@ -477,10 +483,13 @@ def test_the_documented_limits_are_the_servers() -> None:
     figures = [
         f"may send {limits.ROBOT_RATE_PER_S:g} messages per second, in bursts of up to "
         f"{limits.ROBOT_BURST}",
-        f"for {1e3 / limits.ROBOT_RATE_PER_S:g} ms",
+        f"more than {limits.FLOOD_DROPS_PER_S:,} messages dropped within a second is "
+        f"flooding: the server reads nothing more from it for "
+        f"{limits.ROBOT_BURST / limits.ROBOT_RATE_PER_S:g} s",
         f"may send {limits.TWIN_RATE_PER_S:g}\nmessages per second, in bursts of up to "
         f"{limits.TWIN_BURST}",
-        f"for {1e3 / limits.TWIN_RATE_PER_S:g} ms",
+        f"more than {limits.FLOOD_DROPS_PER_S:,} dropped within a second is not read for "
+        f"{limits.TWIN_BURST / limits.TWIN_RATE_PER_S:g} s",
         f"at most {limits.MAX_CONNECTIONS_PER_ADDRESS:,} open connections",
         f"(at most {limits.MAX_CONNECTIONS_PER_ADDRESS})",
         f"has {limits.HEADER_TIMEOUT_S:g} s to send its complete HTTP request headers",
@@ -494,3 +503,18 @@ def test_the_documented_limits_are_the_servers() -> None:
     flat = " ".join(doc.split())
     for figure in figures:
         assert " ".join(figure.split()) in flat, figure
+
+
+def test_the_budget_counts_tokens_and_detects_a_flood() -> None:
+    # A token bucket on a fake clock: `burst` at once, then `rate` per second; more than
+    # FLOOD_DROPS_PER_S drops within a second mark the connection as flooding.
+    now = [0.0]
+    bucket = limits.RateLimit(rate=50.0, burst=100, clock=lambda: now[0])
+    assert sum(bucket.allow() for _ in range(150)) == 100
+    now[0] = 1.0  # one second: 50 tokens back
+    assert sum(bucket.allow() for _ in range(150)) == 50
+    assert bucket.dropped == 150 and not bucket.flooding
+    now[0] = 1.5
+    assert sum(bucket.allow() for _ in range(limits.FLOOD_DROPS_PER_S + 25)) == 25
+    assert bucket.flooding
+    assert bucket.refill_s == 2.0

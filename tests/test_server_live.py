@@ -231,7 +231,10 @@ def test_malformed_floods_and_oversized_messages_do_not_disturb_the_twin(tmp_pat
                         while True:
                             await asyncio.wait_for(big.recv(), 5.0)
                     assert info.value.rcvd is not None and info.value.rcvd.code == 1009
-                # The flooder is still connected and still commands the robot.
+                # The flooder is still connected and still commands the robot, once its
+                # budget (50 messages per second, docs/protocol.md) has refilled: what it
+                # sent beyond it was dropped.
+                await asyncio.sleep(1.0)
                 await spammer.send('{"vref": "15"}')
                 await asyncio.sleep(0.5)
                 task.cancel()

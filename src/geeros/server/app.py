@@ -9,8 +9,8 @@ slow client loses its oldest pending messages, never anyone else's, and never sl
 twin. Commands go the other way through the proxy.
 
 Whatever clients send, the cost stays bounded: each connection has a command budget
-(:mod:`geeros.server.limits`; a message beyond it is dropped unparsed and the connection
-is not read for one budget interval, so TCP flow control slows the sender), frames
+(:mod:`geeros.server.limits`; a message beyond it is dropped unparsed, and a connection
+that keeps flooding is not read for a while, so TCP flow control slows the sender), frames
 over :data:`~geeros.server.protocol.MAX_MESSAGE_BYTES` close the connection, HTTP headers
 must arrive in time, idle keep-alive connections are closed, and one address may hold a
 limited number of connections (beyond, an HTTP 503 with a message); the figures are in

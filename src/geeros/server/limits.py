@@ -1,9 +1,10 @@
 """What any client may cost the server: command budgets, HTTP timeouts, connections per address.
 
 * :class:`RateLimit`: a token bucket per connection; a message beyond the budget is
-  dropped before it is parsed and the connection is not read for one budget interval,
-  so a flooding client is slowed down by TCP flow control instead of costing the server
-  CPU (docs/protocol.md gives the figures).
+  dropped before it is parsed; a connection with over :data:`FLOOD_DROPS_PER_S` drops in
+  a second is not read until its bucket has refilled, so a flooding client is slowed
+  down by TCP flow control instead of costing the server CPU (docs/protocol.md gives the
+  figures).
 * :class:`GuardedSite`: aiohttp's TCP site whose connections pass through
   :class:`_GuardedProtocol`: at most :data:`MAX_CONNECTIONS_PER_ADDRESS` open connections
   per client address (beyond, an HTTP 503 with a message, then close), and the request's
@@ -31,6 +32,10 @@ ROBOT_BURST = 100
 #: per second (one per 20 ms while the joystick moves) plus its sliders.
 TWIN_RATE_PER_S = 100.0
 TWIN_BURST = 200
+#: A connection with more messages than this dropped within one second is flooding (a
+#: client sending 1,000 a second is still read at once): it is not read until its
+#: bucket has refilled.
+FLOOD_DROPS_PER_S = 2000
 #: Open connections one client address may hold (1,000 ``/ws`` clients from one machine
 #: still fit).
 MAX_CONNECTIONS_PER_ADDRESS = 1100
@@ -59,6 +64,8 @@ class RateLimit:
         self._tokens = float(burst)
         self._last = clock()
         self.dropped = 0
+        self._window_start = self._last
+        self._window_drops = 0
 
     def allow(self) -> bool:
         """Take a token if there is one; count a drop otherwise."""
@@ -69,12 +76,30 @@ class RateLimit:
             self._tokens -= 1.0
             return True
         self.dropped += 1
+        if now - self._window_start >= 1.0:
+            self._window_start, self._window_drops = now, 0
+        self._window_drops += 1
         return False
 
+    @property
+    def refill_s(self) -> float:
+        """Seconds the empty bucket takes to refill (``burst / rate``)."""
+        return self.burst / self.rate
+
+    @property
+    def flooding(self) -> bool:
+        """Whether over :data:`FLOOD_DROPS_PER_S` messages were dropped this second."""
+        return self._window_drops > FLOOD_DROPS_PER_S
+
     async def pause(self) -> None:
-        """Wait one budget interval (``1 / rate``): after a drop, read nothing meanwhile,
-        so that a flooding client waits on TCP flow control instead of costing CPU."""
-        await asyncio.sleep(1.0 / self.rate)
+        """After a drop: if the connection is :attr:`flooding`, wait until the bucket is
+        full again (:attr:`refill_s`) and read nothing meanwhile, so that the client waits
+        on TCP flow control instead of costing CPU; else let the other connections run."""
+        if self.flooding:
+            self._window_drops = 0
+            await asyncio.sleep(self.refill_s)
+        else:
+            await asyncio.sleep(0)
 
 
 class ConnectionCounter:
