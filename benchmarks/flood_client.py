@@ -14,9 +14,13 @@ JSON line: the messages sent and the seconds it took.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import socket
+import threading
 import time
 
+from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 #: Valid drive messages and the kinds of invalid ones of issue 10, for each channel.
@@ -40,11 +44,16 @@ def flood(url: str, seconds: float) -> dict[str, float]:
     with connect(url, close_timeout=1.0, max_size=None) as ws:
         t0 = time.monotonic()
         t_end = t0 + seconds
-        while time.monotonic() < t_end:
-            for text in messages:
-                ws.send(text)
-            sent += len(messages)
+        # A send blocks while the server does not read (it stops reading a flooding
+        # connection): at the end, cut the connection rather than wait for it.
+        cut = threading.Timer(seconds + 0.2, lambda: ws.socket.shutdown(socket.SHUT_RDWR))
+        cut.start()
+        with contextlib.suppress(OSError, ConnectionClosed):
+            while time.monotonic() < t_end:
+                ws.send(messages[sent % len(messages)])
+                sent += 1
         elapsed = time.monotonic() - t0
+        cut.cancel()
     return {"sent": sent, "seconds": round(elapsed, 3), "rate_per_s": round(sent / elapsed)}
 
 

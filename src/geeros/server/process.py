@@ -266,8 +266,12 @@ class TwinProcess:
                 break
             except (EOFError, OSError):
                 break
-            if not self._dispatch(msg):
-                break
+            try:
+                if not self._dispatch(msg):
+                    break
+            except Exception:
+                # A listener's bug must not stop the frames: report it, carry on.
+                log.exception("handling the twin's %r message failed", msg[0])
         reason = None
         if not self._stopping:
             code = self._proc.exitcode
