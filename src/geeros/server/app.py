@@ -274,11 +274,11 @@ def _robot_command(hub: Hub, client: _Client, data: str | bytes) -> None:
         # on_message(): "if not socketOK: x1 = 0; x2 = 0" (the timeout restarts all the same)
         vx, xi = (None if vx is None else 0.0), (None if xi is None else 0.0)
     # Fire and forget: the robot's protocol has no answers.
-    twin.submit("drive", vxref_mps=vx, xiref_radps=xi)
+    twin.post("drive", vxref_mps=vx, xiref_radps=xi)
     if cmd.gains:
-        twin.submit("gains", **cmd.gains)
+        twin.post("gains", **cmd.gains)
     if cmd.servo_deg is not None:
-        twin.submit("servo", deg=cmd.servo_deg)
+        twin.post("servo", deg=cmd.servo_deg)
     if cmd.ignored_keys:
         client.warn(f"unknown key(s) {', '.join(cmd.ignored_keys)} ignored")
 

@@ -6,7 +6,8 @@ busy network (a browser rendering the cockpit, a flooding client) delays the tic
 :class:`TwinProcess` runs :class:`~geeros.server.twin.Twin` (the state machine, its
 command handlers and its loop thread, unchanged) in a child process and is its proxy in
 the server's process, with the same surface the server uses: :meth:`TwinProcess.submit`
-(a future per command), :attr:`TwinProcess.frame`, :attr:`TwinProcess.stats`,
+(a future per command), :meth:`TwinProcess.post` (no answer, batched and merged: the
+robot's protocol), :attr:`TwinProcess.frame`, :attr:`TwinProcess.stats`,
 listeners, :meth:`TwinProcess.start_loop` and :meth:`TwinProcess.stop_loop`.
 
 Transport. Commands go down a pipe, read by a receiver thread of the child that queues
@@ -30,6 +31,7 @@ the server's logging (with its traceback); if the child ends without being asked
 
 from __future__ import annotations
 
+import asyncio
 import concurrent.futures
 import contextlib
 import dataclasses
@@ -75,7 +77,10 @@ STOP_TIMEOUT_S = 10.0
 #: about 0.5 ms every 10 ms on time whatever else loads the machine (at normal priority,
 #: with a browser and other programs busy on 2 cores, 4 to 11 % of the deadlines were
 #: missed; at this priority, under 0.1 %). The kernel keeps 5 % of each second for
-#: ordinary programs (sched_rt_runtime_us), and the loop sleeps between ticks. Refused
+#: ordinary programs (sched_rt_runtime_us), and the loop sleeps between ticks. Every
+#: thread of the twin's process has it: one of them preempted while holding the
+#: interpreter lock would hold up the loop (building a simulation for a switch, in the
+#: receiver thread, then shares a core with the loop for its milliseconds). Refused
 #: without the privilege (CAP_SYS_NICE, or RLIMIT_RTPRIO): then a lower niceness is
 #: tried, then the server's priority is kept; the log says which.
 TWIN_RT_PRIORITY = 10
@@ -139,6 +144,7 @@ class TwinProcess:
         self._lock = threading.Lock()
         self._stopping = False
         self._closed = False
+        self._outbox: list[tuple[str, dict[str, Any]]] = []
         ctx = _context()
         child_end, self._commands = ctx.Pipe(duplex=False)
         self._events: Any = ctx.Queue()
@@ -201,6 +207,7 @@ class TwinProcess:
         child builds the core and swaps it in) and ``replay`` (``path`` of the recording).
         """
         future: concurrent.futures.Future[dict[str, Any]] = concurrent.futures.Future()
+        self._flush()  # posts made before go first
         with self._lock:
             if self._closed or not self._proc.is_alive():
                 future.set_exception(TwinError("the twin has stopped"))
@@ -213,6 +220,38 @@ class TwinProcess:
                 del self._futures[ident]
                 future.set_exception(TwinError(f"the twin cannot receive {kind!r}: {exc}"))
         return future
+
+    def post(self, kind: str, **args: Any) -> None:
+        """Send a command without waiting for an answer (the robot's protocol has none).
+
+        Posts made in one turn of the running asyncio loop go down the pipe together,
+        and consecutive ``drive`` (or ``gains``) posts are merged into one, as the twin
+        would apply them in the same tick: 1,000 clients at 10 Hz cost the twin one
+        command per batch, not 10,000 a second. A post the twin refuses is logged there.
+        """
+        with self._lock:
+            box = self._outbox
+            last = box[-1] if box else None
+            if last is not None and last[0] == kind and kind in ("drive", "gains", "servo"):
+                merged = dict(last[1])
+                merged.update({k: v for k, v in args.items() if v is not None or kind != "drive"})
+                box[-1] = (kind, merged)
+            else:
+                box.append((kind, args))
+            first = len(box) == 1
+        if first:
+            try:
+                asyncio.get_running_loop().call_soon(self._flush)
+            except RuntimeError:  # no running loop: at once
+                self._flush()
+
+    def _flush(self) -> None:
+        with self._lock:
+            box, self._outbox = self._outbox, []
+            if not box or self._closed:
+                return
+            with contextlib.suppress(OSError, ValueError):
+                self._commands.send(("posts", box))
 
     def start_loop(self) -> None:
         """Start the twin's real-time loop in the child."""
@@ -390,13 +429,6 @@ def _raise_priority() -> None:
         child_log.info("the twin runs at niceness %d", os.getpriority(os.PRIO_PROCESS, 0))
 
 
-def _normal_priority() -> None:
-    # This thread only (Linux schedules threads apart): slow preparations (building a
-    # simulation for a switch) must not hold a core at real-time priority.
-    with contextlib.suppress(OSError, AttributeError):
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-
-
 def _picklable(exc: BaseException) -> BaseException:
     # What the server can unpickle: the exception itself, else its type and text.
     try:
@@ -462,7 +494,6 @@ def _receive(
     forwarder: _Forwarder,
     control: queue.SimpleQueue[str],
 ) -> None:
-    _normal_priority()
     while True:
         try:
             if not commands.poll(0.5):
@@ -481,7 +512,16 @@ def _receive(
             _, ident, kind, args = msg
             future = _prepare_and_submit(twin, kind, args)
             future.add_done_callback(functools.partial(forwarder.reply, ident))
+        elif msg[0] == "posts":
+            for kind, args in msg[1]:
+                twin.submit(kind, **args).add_done_callback(_log_refusal)
     control.put("stop")
+
+
+def _log_refusal(future: concurrent.futures.Future[dict[str, Any]]) -> None:
+    exc = future.exception()
+    if exc is not None:
+        logging.getLogger("geeros.server.process").warning("twin command refused: %s", exc)
 
 
 def _prepare_and_submit(
