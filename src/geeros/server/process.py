@@ -78,12 +78,16 @@ STOP_TIMEOUT_S = 10.0
 #: with a browser and other programs busy on 2 cores, 4 to 11 % of the deadlines were
 #: missed; at this priority, under 0.1 %). The kernel keeps 5 % of each second for
 #: ordinary programs (sched_rt_runtime_us), and the loop sleeps between ticks. Every
-#: thread of the twin's process has it: one of them preempted while holding the
-#: interpreter lock would hold up the loop (building a simulation for a switch, in the
-#: receiver thread, then shares a core with the loop for its milliseconds). Refused
+#: thread of the twin's process has a real-time priority: one of them preempted while
+#: holding the interpreter lock would hold up the loop (building a simulation for a
+#: switch, in the receiver thread, then shares a core with the loop for its
+#: milliseconds). Refused
 #: without the privilege (CAP_SYS_NICE, or RLIMIT_RTPRIO): then a lower niceness is
 #: tried, then the server's priority is kept; the log says which.
 TWIN_RT_PRIORITY = 10
+#: The other threads of the twin's process (commands, frames) run one real-time level
+#: below the loop, so that the loop preempts them whenever its tick is due.
+HELPER_RT_PRIORITY = 5
 TWIN_NICENESS = -10
 
 _Message = tuple[Any, ...]
@@ -115,6 +119,13 @@ class TwinProcess:
         Control period (s).
     late_threshold_s : float
         Start lateness counted in ``stats.late_starts`` (s).
+
+    Notes
+    -----
+    The child is forked from multiprocessing's fork server (spawned where there is
+    none), which imports the main module as ``__mp_main__``: a script that creates a
+    ``TwinProcess`` must keep its own work under ``if __name__ == "__main__":``, as
+    for any multiprocessing program.
 
     Raises
     ------
@@ -413,7 +424,7 @@ class _Forwarder:
 def _raise_priority() -> None:
     child_log = logging.getLogger("geeros.server.process")
     try:
-        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(TWIN_RT_PRIORITY))
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(HELPER_RT_PRIORITY))
     except (OSError, AttributeError):
         pass
     else:
@@ -427,6 +438,23 @@ def _raise_priority() -> None:
                        "%d refused: %s)", TWIN_NICENESS, getattr(exc, "strerror", exc))  # fmt: skip
     else:
         child_log.info("the twin runs at niceness %d", os.getpriority(os.PRIO_PROCESS, 0))
+
+
+@contextlib.contextmanager
+def _loop_priority() -> Any:
+    # The calling thread at the loop's level meanwhile (Linux: per thread), if it runs
+    # at the helpers' real-time level.
+    raised = False
+    with contextlib.suppress(OSError, AttributeError):
+        if os.sched_getscheduler(0) == os.SCHED_RR:
+            os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(TWIN_RT_PRIORITY))
+            raised = True
+    try:
+        yield
+    finally:
+        if raised:
+            with contextlib.suppress(OSError):
+                os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(HELPER_RT_PRIORITY))
 
 
 def _picklable(exc: BaseException) -> BaseException:
@@ -479,7 +507,8 @@ def _child_main(
         except queue.Empty:
             continue
         if action == "start":
-            twin.start_loop()
+            with _loop_priority():
+                twin.start_loop()  # the loop thread inherits the priority
         else:
             break
     twin.stop_loop()
