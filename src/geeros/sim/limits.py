@@ -141,8 +141,9 @@ def check_memory(config: Any, n: int | None = None, compiled: bool | None = None
                f"cette simulation demande environ {mib:,.0f} Mio ({robots} robots x {samples} "
                f"échantillons x {recorded_signals(config, use_c)} signaux), au-delà de la "
                f"limite de {cap_mib:,.0f} Mio : raccourcissez-la, simulez moins de robots à la "
-               "fois (une étude les groupe par paquets), ou relevez la limite avec --max-memory Mo, "
-               "[limits] max_memory_mb dans le scénario, ou SimConfig(max_memory=octets)")
+               "fois (une étude les groupe par paquets), ou relevez la limite avec "
+               "--max-memory Mo, [limits] max_memory_mb dans le scénario, ou "
+               "SimConfig(max_memory=octets)")
         )  # fmt: skip
     return need
 
