@@ -414,6 +414,12 @@ class _Forwarder:
         self.out.put(("event", name, t))
 
     def reply(self, ident: int, future: concurrent.futures.Future[dict[str, Any]]) -> None:
+        # The twin's latest frame goes first, sent to no client: a command's effect (a
+        # switch's program and geometry, for the hello that follows it) is in the proxy's
+        # frame and settings when its reply is read.
+        twin = self._twin[0]
+        stats = dataclasses.replace(twin.stats, late_histogram=list(twin.stats.late_histogram))
+        self.out.put(("frame", twin.frame, False, False, stats, twin.settings))
         exc = future.exception()
         if exc is None:
             self.out.put(("reply", ident, True, future.result()))
