@@ -34,7 +34,7 @@ from types import TracebackType
 from typing import IO, Any
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 
 def _temp_path(target: Path, parents: bool) -> Path:
@@ -140,39 +140,63 @@ def read_input_text(path: str | os.PathLike[str], what: str,
     try:
         st = p.stat()
     except FileNotFoundError:
-        raise error(
-            tr(f"{what} {name!r} does not exist", f"{what} {name!r} n'existe pas")
-        ) from None
+        raise error(_t("{what} {name!r} does not exist", what=what, name=name)) from None
     except (OSError, ValueError) as exc:  # too long a name, a NUL, permissions, a loop
         why = getattr(exc, "strerror", None) or str(exc)
-        raise error(tr(f"{what} {name!r} cannot be read: {why}",
-                       f"{what} {name!r} illisible : {why}")) from None  # fmt: skip
+        raise error(_t(
+            "{what} {name!r} cannot be read: {why}",
+            what=what,
+            name=name,
+            why=why
+        )) from None  # fmt: skip
     if stat.S_ISDIR(st.st_mode):
-        raise error(tr(f"{what} {name!r} is a directory, not a file",
-                       f"{what} {name!r} est un dossier, pas un fichier"))  # fmt: skip
+        raise error(_t(
+            "{what} {name!r} is a directory, not a file",
+            what=what,
+            name=name
+        ))  # fmt: skip
     if not stat.S_ISREG(st.st_mode):
-        raise error(tr(f"{what} {name!r} is not a regular file (a device, pipe or socket)",
-                       f"{what} {name!r} n'est pas un fichier ordinaire (périphérique, tube "
-                       "ou socket)"))  # fmt: skip
+        raise error(_t(
+            "{what} {name!r} is not a regular file (a device, pipe or socket)",
+            what=what,
+            name=name
+        ))  # fmt: skip
     if st.st_size > max_bytes:
-        raise error(tr(f"{what} {name!r} is too large ({st.st_size} bytes; at most {max_bytes})",
-                       f"{what} {name!r} est trop gros ({st.st_size} octets ; au plus "
-                       f"{max_bytes})"))  # fmt: skip
+        raise error(_t(
+            "{what} {name!r} is too large ({st_size} bytes; at most {max_bytes})",
+            what=what,
+            name=name,
+            st_size=st.st_size,
+            max_bytes=max_bytes
+        ))  # fmt: skip
     try:
         with p.open("rb") as fh:
             data = fh.read(max_bytes + 1)
     except OSError as exc:
-        raise error(tr(f"{what} {name!r} cannot be read: {exc.strerror}",
-                       f"{what} {name!r} illisible : {exc.strerror}")) from None  # fmt: skip
+        raise error(_t(
+            "{what} {name!r} cannot be read: {strerror}",
+            what=what,
+            name=name,
+            strerror=exc.strerror
+        )) from None  # fmt: skip
     if len(data) > max_bytes:
-        raise error(tr(f"{what} {name!r} is too large (more than {max_bytes} bytes)",
-                       f"{what} {name!r} est trop gros (plus de {max_bytes} octets)"))  # fmt: skip
+        raise error(_t(
+            "{what} {name!r} is too large (more than {max_bytes} bytes)",
+            what=what,
+            name=name,
+            max_bytes=max_bytes
+        ))  # fmt: skip
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = data[: exc.start].count(b"\n") + 1
-        raise error(tr(f"{name}:{line}: {what} is not UTF-8 text (byte {exc.start})",
-                       f"{name}:{line} : {what} n'est pas du texte UTF-8 (octet {exc.start})")
+        raise error(_t(
+            "{name}:{line}: {what} is not UTF-8 text (byte {start})",
+            name=name,
+            line=line,
+            what=what,
+            start=exc.start
+        )
                     ) from None  # fmt: skip
 
 
@@ -216,17 +240,19 @@ def parse_toml_input(
     syntax errors, nesting deeper than :data:`MAX_TOML_DEPTH`, integers too long to convert."""
     depth = _toml_depth(text)
     if depth > MAX_TOML_DEPTH:
-        raise error(tr(f"{source}: arrays or tables nested {depth} deep (at most "
-                       f"{MAX_TOML_DEPTH})",
-                       f"{source} : tableaux ou tables imbriqués sur {depth} niveaux (au plus "
-                       f"{MAX_TOML_DEPTH})"))  # fmt: skip
+        raise error(_t(
+            "{source}: arrays or tables nested {depth} deep (at most {MAX_TOML_DEPTH})",
+            source=source,
+            depth=depth,
+            MAX_TOML_DEPTH=MAX_TOML_DEPTH
+        ))  # fmt: skip
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise error(tr(f"{source}: invalid TOML: {exc}", f"{source} : TOML invalide : {exc}")
+        raise error(_t("{source}: invalid TOML: {exc}", source=source, exc=exc)
                     ) from None  # fmt: skip
     except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
-        raise error(tr(f"{source}: invalid TOML: {exc}", f"{source} : TOML invalide : {exc}")
+        raise error(_t("{source}: invalid TOML: {exc}", source=source, exc=exc)
                     ) from None  # fmt: skip
 
 
@@ -309,46 +335,62 @@ def check_output_path(path: str | os.PathLike[str], what: str = "output path") -
     text = os.fspath(path)
     if not text or "\0" in text:
         raise GeerosInputError(
-            tr(f"{what} {text!r} is empty or holds a NUL byte",
-               f"{what} {text!r} est vide ou contient un octet NUL")
+            _t("{what} {text!r} is empty or holds a NUL byte", what=what, text=text)
         )  # fmt: skip
     p = Path(text)
     long = next((part for part in p.parts if len(os.fsencode(part)) > MAX_OUTPUT_NAME), None)
     if long is not None or len(os.fsencode(text)) > 3000:
         raise GeerosInputError(
-            tr(f"{what} {text[:60]!r}...: a name is too long (at most {MAX_OUTPUT_NAME} bytes "
-               "per name, 3000 in all)",
-               f"{what} {text[:60]!r}... : un nom est trop long (au plus {MAX_OUTPUT_NAME} "
-               "octets par nom, 3000 en tout)")
+            _t(
+                "{what} {text!r}...: a name is too long (at most {MAX_OUTPUT_NAME} bytes per "
+                "name, 3000 in all)",
+                what=what,
+                text=text[:60],
+                MAX_OUTPUT_NAME=MAX_OUTPUT_NAME
+            )
         )  # fmt: skip
     try:
         if p.is_symlink():
             raise GeerosInputError(
-                tr(f"{what} {text!r} is a symbolic link; give the directory itself",
-                   f"{what} {text!r} est un lien symbolique ; donnez le dossier lui-même")
+                _t(
+                    "{what} {text!r} is a symbolic link; give the directory itself",
+                    what=what,
+                    text=text
+                )
             )  # fmt: skip
         parent = p.absolute().parent
         while not parent.exists():
             if parent.is_symlink():  # a dangling link on the way
                 raise GeerosInputError(
-                    tr(f"{what} {text!r}: {str(parent)!r} is a dangling symbolic link",
-                       f"{what} {text!r} : {str(parent)!r} est un lien symbolique cassé")
+                    _t(
+                        "{what} {text!r}: {parent!r} is a dangling symbolic link",
+                        what=what,
+                        text=text,
+                        parent=str(parent)
+                    )
                 )  # fmt: skip
             parent = parent.parent
     except OSError as exc:
         why = exc.strerror or str(exc)
         raise GeerosInputError(
-            tr(f"{what} {text!r}: {why}", f"{what} {text!r} : {why}")
+            _t("{what} {text!r}: {why}", what=what, text=text, why=why)
         ) from None  # fmt: skip
     if not parent.is_dir():
         raise GeerosInputError(
-            tr(f"{what} {text!r} is under {str(parent)!r}, which is a file, not a directory",
-               f"{what} {text!r} est sous {str(parent)!r}, qui est un fichier, pas un dossier")
+            _t(
+                "{what} {text!r} is under {parent!r}, which is a file, not a directory",
+                what=what,
+                text=text,
+                parent=str(parent)
+            )
         )  # fmt: skip
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise GeerosInputError(tr(f"{what} {text!r}: {str(parent)!r} is not writable",
-                                  f"{what} {text!r} : {str(parent)!r} n'est pas accessible en "
-                                  "écriture"))  # fmt: skip
+        raise GeerosInputError(_t(
+            "{what} {text!r}: {parent!r} is not writable",
+            what=what,
+            text=text,
+            parent=str(parent)
+        ))  # fmt: skip
     return p
 
 

@@ -26,6 +26,7 @@ from scipy.signal import BadCoefficients
 
 from geeros import validation as check
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.model.numeric import INPUT_NAMES, IX, Equations, GeerosModel, Variant, states_of
 from geeros.params import ParameterSet
 
@@ -186,9 +187,9 @@ class Linearization:
             Output state name.
         """
         if inp not in ("V_x", "V_psi", *self.inputs):
-            raise GeerosInputError(f"unknown input {inp!r}")
+            raise GeerosInputError(_t("unknown input {inp!r}", inp=inp))
         if out not in self.states:
-            raise GeerosInputError(f"unknown output {out!r}")
+            raise GeerosInputError(_t("unknown output {out!r}", out=out))
         sys = self.ss_vx_vpsi if inp in ("V_x", "V_psi") else self.ss
         # ss2tf leaves numerator coefficients at rounding level (~1e-16 of the others),
         # which SciPy flags as "badly conditioned"; minreal (tol 1e-9) removes them, so
@@ -262,7 +263,7 @@ def linearize(
     dx = model.f(0.0, x0, u0)
     # Positions may drift at constant speed; the other derivatives must vanish.
     if np.max(np.abs(dx[4:])) > 1e-9:
-        raise GeerosInputError(f"(x0, u0) is not an equilibrium: dx/dt = {dx.tolist()}")
+        raise GeerosInputError(_t("(x0, u0) is not an equilibrium: dx/dt = {dx}", dx=dx.tolist()))
     A, B = model.jacobian(x0, u0)
     names = tuple(s.name for s in states_of(variant))
     ss = ct.ss(

@@ -39,7 +39,7 @@ import numpy as np
 from geeros import validation as check
 from geeros.errors import ParameterError, RigidBodyWarning
 from geeros.fileio import load_toml_input, write_text_atomic
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 
 @dataclass(frozen=True)
@@ -95,11 +95,15 @@ class ParameterSpec:
         )
         if not ok:
             raise ParameterError(
-                tr(
-                    f"parameter {self.name} = {value!r} is outside its allowed range "
-                    f"{self.range_text()} ({self.meaning_en}, {self.unit})",
-                    f"le paramètre {self.name} = {value!r} est hors de son domaine "
-                    f"{self.range_text()} ({self.meaning_fr}, {self.unit})",
+                _t(
+                    "parameter {name} = {value!r} is outside its allowed range {self} "
+                    "({meaning_en}, {unit})",
+                    name=self.name,
+                    value=value,
+                    self=self.range_text(),
+                    meaning_en=self.meaning_en,
+                    unit=self.unit,
+                    meaning_fr=self.meaning_fr,
                 )
             )
         return v
@@ -334,11 +338,11 @@ class ParameterSet:
         if self.J_W > self.m * self.R**2 * (1 + 1e-9):
             ring = self.m * self.R**2
             raise ParameterError(
-                tr(
-                    f"parameter J_W = {self.J_W!r} exceeds m R^2 = {ring:.3g} kg m^2, the inertia "
-                    "of a thin ring of the wheel's mass and radius: physically impossible",
-                    f"le paramètre J_W = {self.J_W!r} dépasse m R^2 = {ring:.3g} kg m^2, "
-                    "l'inertie d'un anneau de la masse et du rayon de la roue : impossible",
+                _t(
+                    "parameter J_W = {J_W!r} exceeds m R^2 = {ring:.3g} kg m^2, the inertia of a "
+                    "thin ring of the wheel's mass and radius: physically impossible",
+                    J_W=self.J_W,
+                    ring=ring,
                 )
             )
         broken = self.rigid_body_violations()
@@ -366,25 +370,25 @@ class ParameterSet:
             a, b = (k for k in body if k != big)
             if body[a] + body[b] < body[big] * (1 - 1e-12):
                 out.append(
-                    tr(
-                        f"the body's inertias break {a} + {b} >= {big} "
-                        f"({body[a]:g} + {body[b]:g} < {body[big]:g} kg m^2): no rigid body "
-                        "has them (the seed's eq. 56 takes J_roll = J_psi); "
-                        "preset 'rigid' is a consistent body",
-                        f"les inerties du corps violent {a} + {b} >= {big} "
-                        f"({body[a]:g} + {body[b]:g} < {body[big]:g} kg m^2) : aucun solide "
-                        "ne les a (l'éq. 56 du document prend J_roll = J_psi) ; "
-                        "le jeu 'rigid' est un corps cohérent",
+                    _t(
+                        "the body's inertias break {a} + {b} >= {big} ({body:g} + {body2:g} < "
+                        "{body3:g} kg m^2): no rigid body has them (the seed's eq. 56 takes "
+                        "J_roll = J_psi); preset 'rigid' is a consistent body",
+                        a=a,
+                        b=b,
+                        big=big,
+                        body=body[a],
+                        body2=body[b],
+                        body3=body[big],
                     )
                 )
         if 2 * self.J_Wd < self.J_W * (1 - 1e-12):
             out.append(
-                tr(
-                    f"the wheel's inertias break 2 J_Wd >= J_W (2 x {self.J_Wd:g} < "
-                    f"{self.J_W:g} kg m^2): no rigid wheel has them (the seed neglects J_Wd)",
-                    f"les inerties de la roue violent 2 J_Wd >= J_W (2 x {self.J_Wd:g} < "
-                    f"{self.J_W:g} kg m^2) : aucune roue rigide ne les a (le document "
-                    "néglige J_Wd)",
+                _t(
+                    "the wheel's inertias break 2 J_Wd >= J_W (2 x {J_Wd:g} < {J_W:g} kg m^2): "
+                    "no rigid wheel has them (the seed neglects J_Wd)",
+                    J_Wd=self.J_Wd,
+                    J_W=self.J_W,
                 )
             )
         return out
@@ -421,9 +425,7 @@ class ParameterSet:
         flat.setdefault("J_Wd", 0.0)
         missing = [p for p in PARAMETER_NAMES if p not in flat]
         if missing:
-            raise ParameterError(
-                tr("missing parameter(s): ", "paramètre(s) manquant(s) : ") + ", ".join(missing)
-            )
+            raise ParameterError(_t("missing parameter(s): ") + ", ".join(missing))
         return cls(**flat, name=name)
 
     def with_overrides(self, overrides: Mapping[str, Any], name: str | None = None) -> ParameterSet:
@@ -465,7 +467,13 @@ class ParameterSet:
     def K(self) -> float:
         """The seed's single motor constant; defined only when ``K_t == K_b``."""
         if self.K_t != self.K_b:
-            raise ParameterError(f"K is ambiguous: K_t = {self.K_t} differs from K_b = {self.K_b}")
+            raise ParameterError(
+                _t(
+                    "K is ambiguous: K_t = {K_t} differs from K_b = {K_b}",
+                    K_t=self.K_t,
+                    K_b=self.K_b,
+                )
+            )
         return self.K_t
 
 
@@ -480,10 +488,7 @@ def _expand_aliases(values: Mapping[str, Any]) -> dict[str, Any]:
         else:
             known = ", ".join((*PARAMETER_NAMES, *ALIASES))
             raise ParameterError(
-                tr(
-                    f"unknown parameter {key!r}; known parameters: {known}",
-                    f"paramètre inconnu {key!r} ; paramètres connus : {known}",
-                )
+                _t("unknown parameter {key!r}; known parameters: {known}", key=key, known=known)
             )
     # An explicit K_t or K_b given together with K wins over the alias.
     for key, value in values.items():
@@ -596,8 +601,7 @@ def preset(name: str = DEFAULT_PRESET) -> ParameterSet:
     """
     if not isinstance(name, str) or name not in PRESETS:
         raise ParameterError(
-            tr(f"unknown preset {name!r}; presets: ", f"jeu inconnu {name!r} ; jeux : ")
-            + ", ".join(PRESETS)
+            _t("unknown preset {name!r}; presets: ", name=name) + ", ".join(PRESETS)
         )
     return ParameterSet.from_mapping(PRESETS[name][0], name=name)
 
@@ -633,22 +637,14 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float]:
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise ParameterError(
-                tr(
-                    f"--set expects NAME=VALUE, got {item!r}",
-                    f"--set attend NOM=VALEUR, reçu {item!r}",
-                )
-            )
+            raise ParameterError(_t("--set expects NAME=VALUE, got {item!r}", item=item))
         if name not in PARAMETER_SPECS and name not in ALIASES:
             _expand_aliases({name: 0.0})  # raises with the list of known names
         try:
             out[name] = float(text)
         except ValueError:
             raise ParameterError(
-                tr(
-                    f"parameter {name}: {text!r} is not a number",
-                    f"paramètre {name} : {text!r} n'est pas un nombre",
-                )
+                _t("parameter {name}: {text!r} is not a number", name=name, text=text)
             ) from None
     return out
 
@@ -705,20 +701,23 @@ def load_toml(path: str | os.PathLike[str]) -> ParameterSet:
         (missing or unknown parameters, out-of-range values).
     """
     p = Path(path)
-    what = tr("parameter file", "fichier de paramètres")
+    what = _t("parameter file")
     _, data = load_toml_input(p, what, ParameterError)
     table = data.get("params", data)
     if not isinstance(table, Mapping):
         raise ParameterError(
-            tr(f"{p}: params must be a table [params], got {type(table).__name__}",
-               f"{p} : params doit être une table [params], reçu {type(table).__name__}")
+            _t(
+                "{p}: params must be a table [params], got {table_type}",
+                p=p,
+                table_type=type(table).__name__
+            )
         )  # fmt: skip
     try:
         return from_table(table, source=str(p))
     except ParameterError as exc:
         if str(p) in str(exc):
             raise
-        raise ParameterError(f"{p}: {exc}") from None
+        raise ParameterError(_t("{p}: {exc}", p=p, exc=exc)) from None
 
 
 def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:
@@ -748,7 +747,13 @@ def from_table(table: Mapping[str, Any], source: str = "table") -> ParameterSet:
     table.pop("name", None)
     if base_name is not None:
         if not isinstance(base_name, str):
-            raise ParameterError(f"{source}: preset must be a string, got {base_name!r}")
+            raise ParameterError(
+                _t(
+                    "{source}: preset must be a string, got {base_name!r}",
+                    source=source,
+                    base_name=base_name,
+                )
+            )
         return preset(base_name).with_overrides(table, name=f"{base_name}+{source}")
     return ParameterSet.from_mapping(table, name=source)
 

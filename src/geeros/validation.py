@@ -32,7 +32,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from geeros.errors import GeerosInputError, ValidationError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 __all__ = [
     "MAX_INTEGER",
@@ -61,9 +61,7 @@ def show(value: Any, limit: int = 80) -> str:
             digits = len(str(abs(value)))
         except ValueError:  # over Python's 4300-digit conversion limit
             digits = math.floor(value.bit_length() * math.log10(2)) + 1
-        return tr(
-            f"<an integer of about {digits} digits>", f"<un entier d'environ {digits} chiffres>"
-        )
+        return _t("<an integer of about {digits} digits>", digits=digits)
     try:
         text = repr(value)
     except ValueError:  # e.g. a NumPy object repr refusing
@@ -84,8 +82,8 @@ def _range_text(
     u = f" {unit}" if unit else ""
     if low is not None and high is not None:
         left, right = ("(" if low_open else "["), (")" if high_open else "]")
-        return tr(
-            f"in {left}{low:g}, {high:g}{right}{u}", f"dans {left}{low:g}, {high:g}{right}{u}"
+        return _t(
+            "in {left}{low:g}, {high:g}{right}{u}", left=left, low=low, high=high, right=right, u=u
         )
     if low is not None:
         return f"{'>' if low_open else '>='} {low:g}{u}"
@@ -121,12 +119,15 @@ def number(
     )
     if bad:
         rng = _range_text(low, high, low_open, high_open, unit)
-        what = tr("a finite number", "un nombre fini") if finite else tr("a number", "un nombre")
+        what = _t("a finite number") if finite else _t("a number")
         fail(
             path,
-            tr(
-                f"{path} = {show(value)} must be {what}{' ' + rng if rng else ''}",
-                f"{path} = {show(value)} doit être {what}{' ' + rng if rng else ''}",
+            _t(
+                "{path} = {value} must be {what}{value2}",
+                path=path,
+                value=show(value),
+                what=what,
+                value2=" " + rng if rng else "",
             ),
             error,
         )
@@ -149,15 +150,12 @@ def integer(
     hi = MAX_INTEGER if high is None else min(high, MAX_INTEGER)
     lo = -MAX_INTEGER if low is None else max(low, -MAX_INTEGER)
     if not ok or not lo <= v <= hi:
-        rng = _range_text(low, high, False, False, "") or tr(
-            f"of magnitude <= {MAX_INTEGER:g}", f"de valeur absolue <= {MAX_INTEGER:g}"
+        rng = _range_text(low, high, False, False, "") or _t(
+            "of magnitude <= {MAX_INTEGER:g}", MAX_INTEGER=MAX_INTEGER
         )
         fail(
             path,
-            tr(
-                f"{path} = {show(value)} must be an integer {rng}",
-                f"{path} = {show(value)} doit être un entier {rng}",
-            ),
+            _t("{path} = {value} must be an integer {rng}", path=path, value=show(value), rng=rng),
             error,
         )
     return v
@@ -168,10 +166,7 @@ def boolean(value: Any, path: str, error: type[GeerosInputError] = ValidationErr
     if not isinstance(value, bool | np.bool_):
         fail(
             path,
-            tr(
-                f"{path} = {show(value)} must be true or false",
-                f"{path} = {show(value)} doit être true ou false",
-            ),
+            _t("{path} = {value} must be true or false", path=path, value=show(value)),
             error,
         )
     return bool(value)
@@ -182,10 +177,7 @@ def string(value: Any, path: str, error: type[GeerosInputError] = ValidationErro
     if not isinstance(value, str):
         fail(
             path,
-            tr(
-                f"{path} = {show(value)} must be a string",
-                f"{path} = {show(value)} doit être une chaîne",
-            ),
+            _t("{path} = {value} must be a string", path=path, value=show(value)),
             error,
         )
     return str(value)
@@ -200,10 +192,7 @@ def choice(
         known = ", ".join(repr(c) for c in options)
         fail(
             path,
-            tr(
-                f"{path} = {show(value)} is not one of {known}",
-                f"{path} = {show(value)} n'est pas parmi {known}",
-            ),
+            _t("{path} = {value} is not one of {known}", path=path, value=show(value), known=known),
             error,
         )
     return str(value)
@@ -220,9 +209,10 @@ def table(
     if not isinstance(value, Mapping):
         fail(
             path,
-            tr(
-                f"{path} must be a table, got {type(value).__name__}",
-                f"{path} doit être une table, reçu {type(value).__name__}",
+            _t(
+                "{path} must be a table, got {value_type}",
+                path=path,
+                value_type=type(value).__name__,
             ),
             error,
         )
@@ -232,10 +222,11 @@ def table(
         if unknown:
             fail(
                 path,
-                tr(
-                    f"{path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(known)}",
-                    f"{path} : clé(s) inconnue(s) {', '.join(unknown)} ; connues : "
-                    f"{', '.join(known)}",
+                _t(
+                    "{path}: unknown key(s) {unknown}; known: {known}",
+                    path=path,
+                    unknown=", ".join(unknown),
+                    known=", ".join(known),
                 ),
                 error,
             )
@@ -243,10 +234,7 @@ def table(
     if missing:
         fail(
             path,
-            tr(
-                f"{path}: missing key(s) {', '.join(missing)}",
-                f"{path} : clé(s) manquante(s) {', '.join(missing)}",
-            ),
+            _t("{path}: missing key(s) {missing}", path=path, missing=", ".join(missing)),
             error,
         )
     return value
@@ -268,15 +256,17 @@ def array(
     except (TypeError, ValueError, OverflowError):
         fail(
             path,
-            tr(f"{path} must be an array of numbers", f"{path} doit être un tableau de nombres"),
+            _t("{path} must be an array of numbers", path=path),
             error,
         )
     if shape is not None and arr.shape != shape:
         fail(
             path,
-            tr(
-                f"{path} must have shape {shape}, got {arr.shape}",
-                f"{path} doit avoir la forme {shape}, reçu {arr.shape}",
+            _t(
+                "{path} must have shape {shape}, got {shape2}",
+                path=path,
+                shape=shape,
+                shape2=arr.shape,
             ),
             error,
         )
@@ -287,8 +277,13 @@ def array(
         rng = _range_text(low, None, low_open, False, unit)
         fail(
             path,
-            tr(f"{path} = {show(value)} must be finite{' and ' + rng if rng else ''}",
-               f"{path} = {show(value)} doit être fini{' et ' + rng if rng else ''}"),
+            _t(
+                "{path} = {value} must be finite{value2}",
+                path=path,
+                value=show(value),
+                value2=' and ' + rng if rng else '',
+                value3=' et ' + rng if rng else ''
+            ),
             error,
         )  # fmt: skip
     return arr

@@ -18,7 +18,7 @@ from typing import TextIO
 
 from geeros import __version__
 from geeros.errors import GeerosInputError, RigidBodyWarning
-from geeros.i18n import language, set_language, tr
+from geeros.i18n import _t, language, set_language
 
 #: Command modules, in the order their commands appear in ``--help``.
 COMMAND_MODULES = (
@@ -66,7 +66,7 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.print_usage(sys.stderr)
-        sys.stderr.write(f"{self.prog}: {tr('error', 'erreur')}: {message}\n")
+        sys.stderr.write(f"{self.prog}: {_t('error')}: {message}\n")
         raise SystemExit(2)
 
 
@@ -83,16 +83,15 @@ def build_parser() -> argparse.ArgumentParser:
     """The full parser (help text in the current language)."""
     parser = _Parser(
         prog="geeros",
-        description=tr(
-            "Digital twin and control-design toolkit of the Geeros self-balancing robot.",
-            "Jumeau numérique et outils de commande du robot gyropode Geeros.",
+        description=_t(
+            "Digital twin and control-design toolkit of the Geeros self-balancing robot."
         ),
     )
     parser.add_argument("--version", action="version", version=f"geeros {__version__}")
     parser.add_argument(
         "--lang",
         choices=("en", "fr"),
-        help=tr("language of messages and reports", "langue des messages et rapports"),
+        help=_t("language of messages and reports"),
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMAND_MODULES:
@@ -111,7 +110,7 @@ def _add_lang_everywhere(parser: argparse.ArgumentParser) -> None:
                         "--lang",
                         choices=("en", "fr"),
                         default=argparse.SUPPRESS,
-                        help=tr("language of messages", "langue des messages"),
+                        help=_t("language of messages"),
                     )
                 _add_lang_everywhere(child)
 
@@ -129,7 +128,7 @@ def _show_warning(
 ) -> None:
     """geeros' warnings for the user (e.g. inconsistent inertias) as one plain line."""
     if issubclass(category, RigidBodyWarning):
-        sys.stderr.write(f"geeros: {tr('warning', 'avertissement')}: {message}\n")
+        sys.stderr.write(f"geeros: {_t('warning')}: {message}\n")
     else:
         _default_showwarning(message, category, filename, lineno, file, line)
 
@@ -149,8 +148,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         return int(args.func(args))
     except GeerosInputError as exc:
-        sys.stderr.write(f"geeros: {tr('error', 'erreur')}: {exc}\n")
+        sys.stderr.write(f"geeros: {_t('error')}: {exc}\n")
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write(tr("interrupted\n", "interrompu\n"))
+        sys.stderr.write(_t("interrupted\n"))
         return 130

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from geeros.i18n import tr
+from geeros.i18n import _t, tr
 from geeros.params import DEFAULT_PRESET, PRESETS, ParameterSet, resolve
 
 
@@ -12,19 +12,16 @@ def add_param_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--preset``, ``--params`` and ``--set`` to a command's parser."""
     parser.add_argument(
         "--preset", default=DEFAULT_PRESET, choices=tuple(PRESETS),
-        help=tr("parameter preset (default: %(default)s, the seed's eq. 56)",
-                "jeu de paramètres (défaut : %(default)s, l'éq. 56 du document)"),
+        help=_t("parameter preset (default: %(default)s, the seed's eq. 56)"),
     )  # fmt: skip
     parser.add_argument(
         "--params", metavar="FILE",
-        help=tr("TOML parameter file (replaces --preset)",
-                "fichier de paramètres TOML (remplace --preset)"),
+        help=_t("TOML parameter file (replaces --preset)"),
     )  # fmt: skip
     parser.add_argument(
         "--set", dest="overrides", metavar="NAME=VALUE", nargs="+", action="extend",
         default=[],
-        help=tr("override parameters, e.g. --set W=0.14 K=0.02 (SI units)",
-                "modifier des paramètres, p. ex. --set W=0.14 K=0.02 (unités SI)"),
+        help=_t("override parameters, e.g. --set W=0.14 K=0.02 (SI units)"),
     )  # fmt: skip
 
 
@@ -55,5 +52,5 @@ def add_report_lang_option(parser: argparse.ArgumentParser) -> None:
         "--report-lang",
         choices=("en", "fr", "both"),
         default="both",
-        help=tr("report language(s)", "langue(s) du rapport"),
+        help=_t("report language(s)"),
     )

@@ -11,7 +11,7 @@ from typing import Any
 
 from geeros.cli.common import add_param_options, add_report_lang_option, params_from_args
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 #: What each experiment fits by default (the parameters its logs determine).
 DEFAULT_FIT = {
@@ -25,75 +25,56 @@ def register(subparsers: Any) -> None:
     """Add the ``identify`` command."""
     p = subparsers.add_parser(
         "identify",
-        help=tr("fit the robot's parameters to its logs", "identifier les paramètres du robot"),
-        description=tr(
-            "Fit parameters so that the twin reproduces the robot's logs (MyViz savefile.csv "
-            "of CommandeEnTension2, AsservissementVitesse2 or Geeros.py, the twin's "
-            "recordings, any CSV with --columns), with 95 % intervals, and write params.toml "
-            "and a report. See docs/identify.md.",
-            "Ajuste les paramètres pour que le jumeau reproduise les journaux du robot "
-            "(savefile.csv de MyViz pour CommandeEnTension2, AsservissementVitesse2 ou "
-            "Geeros.py, enregistrements du jumeau, tout CSV avec --columns), avec intervalles "
-            "à 95 %, puis écrit params.toml et un rapport. Voir docs/identify.md.",
+        help=_t("fit the robot's parameters to its logs"),
+        description=_t(
+            "Fit parameters so that the twin reproduces the robot's logs (MyViz savefile.csv of "
+            "CommandeEnTension2, AsservissementVitesse2 or Geeros.py, the twin's recordings, any "
+            "CSV with --columns), with 95 % intervals, and write params.toml and a report. See "
+            "docs/identify.md."
         ),
     )
-    p.add_argument("logs", nargs="*", metavar="LOG", help=tr("log files", "fichiers journaux"))
+    p.add_argument("logs", nargs="*", metavar="LOG", help=_t("log files"))
     p.add_argument(
         "--experiment",
         choices=("stand", "balance", "yaw"),
-        help=tr(
-            "experiment of every log (default: from each log's program)",
-            "expérience de chaque journal (défaut : selon son programme)",
-        ),
+        help=_t("experiment of every log (default: from each log's program)"),
     )
     p.add_argument(
         "--fit",
         metavar="NAMES",
-        help=tr(
-            "comma-separated parameters to fit (default: what the experiments "
-            "determine: stand K,d; balance J_theta,a,gyro_bias,accel_offset; "
-            "yaw J_psi)",
-            "paramètres à ajuster, séparés par des virgules (défaut : ce que les "
-            "expériences déterminent)",
+        help=_t(
+            "comma-separated parameters to fit (default: what the experiments determine: stand "
+            "K,d; balance J_theta,a,gyro_bias,accel_offset; yaw J_psi)"
         ),
     )
     p.add_argument(
         "--out",
         metavar="DIR",
         default="out/identify",
-        help=tr(
-            "output directory (default: %(default)s)", "dossier de sortie (défaut : %(default)s)"
-        ),
+        help=_t("output directory (default: %(default)s)"),
     )
     p.add_argument(
         "--check",
         nargs="+",
         default=[],
         metavar="LOG",
-        help=tr(
-            "held-back logs, not fitted: the report compares the base and the "
-            "fitted parameters on them",
-            "journaux réservés, non ajustés : le rapport y compare les paramètres "
-            "de départ et ajustés",
+        help=_t(
+            "held-back logs, not fitted: the report compares the base and the fitted parameters "
+            "on them"
         ),
     )
     p.add_argument(
         "--program",
         choices=("tension", "vitesse", "geeros", "boules", "angle"),
-        help=tr(
-            "program that wrote the logs (default: from the keys)",
-            "programme qui a écrit les journaux (défaut : selon les clés)",
-        ),
+        help=_t("program that wrote the logs (default: from the keys)"),
     )
     p.add_argument(
         "--columns",
         nargs="+",
         default=[],
         metavar="NAME=HEADER",
-        help=tr(
-            "generic CSV: map signal names to its headers, e.g. t=time omega_RD=wR (model units)",
-            "CSV quelconque : noms des signaux vers ses en-têtes, p. ex. t=time "
-            "omega_RD=wR (unités du modèle)",
+        help=_t(
+            "generic CSV: map signal names to its headers, e.g. t=time omega_RD=wR (model units)"
         ),
     )
     p.add_argument(
@@ -101,54 +82,39 @@ def register(subparsers: Any) -> None:
         nargs="+",
         default=[],
         metavar="NAME=VALUE",
-        help=tr(
-            "Geeros.py's gain multipliers in force (Kp2, Ki2, Kpxi2, Kixi2)",
-            "multiplicateurs de gains en vigueur (Kp2, Ki2, Kpxi2, Kixi2)",
-        ),
+        help=_t("Geeros.py's gain multipliers in force (Kp2, Ki2, Kpxi2, Kixi2)"),
     )
     p.add_argument(
         "--battery",
         type=float,
         default=7.4,
         metavar="V",
-        help=tr(
-            "battery voltage of balancing logs (default 7.4 V)",
-            "tension de batterie des journaux d'équilibre (7,4 V)",
-        ),
+        help=_t("battery voltage of balancing logs (default 7.4 V)"),
     )
     p.add_argument(
         "--bootstrap",
         type=int,
         default=50,
         metavar="N",
-        help=tr(
-            "bootstrap draws (default %(default)s; 0: none)",
-            "tirages bootstrap (défaut %(default)s ; 0 : aucun)",
-        ),
+        help=_t("bootstrap draws (default %(default)s; 0: none)"),
     )
     p.add_argument(
         "--simulate",
         type=int,
         default=40,
         metavar="N",
-        help=tr(
-            "balancing logs: the 95 %% intervals from N logs simulated on the estimate "
-            "with every sensor effect and refitted (default %(default)s; 0: the Jacobian's, "
-            "too narrow)",
-            "journaux d'équilibre : intervalles à 95 %% tirés de N journaux simulés sur "
-            "l'estimation avec tous les effets des capteurs, réajustés (défaut "
-            "%(default)s ; 0 : ceux de la jacobienne, trop étroits)",
+        help=_t(
+            "balancing logs: the 95 %% intervals from N logs simulated on the estimate with "
+            "every sensor effect and refitted (default %(default)s; 0: the Jacobian's, too "
+            "narrow)"
         ),
     )
-    p.add_argument("--seed", type=int, default=0, help=tr("bootstrap seed", "graine du bootstrap"))
+    p.add_argument("--seed", type=int, default=0, help=_t("bootstrap seed"))
     add_report_lang_option(p)
     p.add_argument(
         "--plan",
         metavar="NAMES",
-        help=tr(
-            "print which lab program to run to identify these parameters",
-            "afficher quel programme lancer pour identifier ces paramètres",
-        ),
+        help=_t("print which lab program to run to identify these parameters"),
     )
     add_param_options(p)
     p.set_defaults(func=run)
@@ -164,17 +130,14 @@ def _multipliers(items: list[str]) -> dict[str, float]:
         k, sep, v = item.partition("=")
         if not sep or k not in ("Kp2", "Ki2", "Kpxi2", "Kixi2"):
             raise GeerosInputError(
-                tr(
-                    f"--multipliers expects Kp2=, Ki2=, Kpxi2= or Kixi2=, got {item!r}",
-                    f"--multipliers attend Kp2=, Ki2=, Kpxi2= ou Kixi2=, reçu {item!r}",
-                )
+                _t("--multipliers expects Kp2=, Ki2=, Kpxi2= or Kixi2=, got {item!r}", item=item)
             )
         try:
             out[k] = float(v)
         except ValueError:
-            raise GeerosInputError(f"--multipliers {item!r}: not a number") from None
+            raise GeerosInputError(_t("--multipliers {item!r}: not a number", item=item)) from None
         if not (math.isfinite(out[k]) and out[k] >= 0):
-            raise GeerosInputError(f"--multipliers {item!r}: must be >= 0")
+            raise GeerosInputError(_t("--multipliers {item!r}: must be >= 0", item=item))
     return out
 
 
@@ -198,16 +161,11 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(plan_text(_names(args.plan)))
         return 0
     if not args.logs:
-        raise GeerosInputError(
-            tr(
-                "give at least one LOG (or --plan NAMES)",
-                "donnez au moins un JOURNAL (ou --plan NOMS)",
-            )
-        )
+        raise GeerosInputError(_t("give at least one LOG (or --plan NAMES)"))
     if args.bootstrap < 0:
-        raise GeerosInputError("--bootstrap must be >= 0")
+        raise GeerosInputError(_t("--bootstrap must be >= 0"))
     if args.simulate < 0 or args.simulate == 1:
-        raise GeerosInputError("--simulate must be 0 or >= 2")
+        raise GeerosInputError(_t("--simulate must be 0 or >= 2"))
     from geeros.identify.fit import fit, replay_rms
     from geeros.identify.report import unit_of, write_identify_report
     from geeros.report.report import check_out_dir
@@ -230,10 +188,7 @@ def run(args: argparse.Namespace) -> int:
             for k in kinds:
                 names += [n for n in DEFAULT_FIT[k] if n not in names]
     sys.stderr.write(
-        tr(
-            f"fitting {', '.join(names)} to {len(exps)} log(s)...\n",
-            f"ajustement de {', '.join(names)} sur {len(exps)} journal(aux)...\n",
-        )
+        _t("fitting {names} to {n_exps} log(s)...\n", names=", ".join(names), n_exps=len(exps))
     )
     result = fit(
         exps, names, base, bootstrap=args.bootstrap, seed=args.seed, simulate=args.simulate
@@ -255,7 +210,7 @@ def run(args: argparse.Namespace) -> int:
     lines = []
     for n in result.names:
         lo, hi = result.ci95[n]
-        flag = "" if result.identifiable[n] else tr("  NOT IDENTIFIABLE", "  NON IDENTIFIABLE")
+        flag = "" if result.identifiable[n] else _t("  NOT IDENTIFIABLE")
         lines.append(
             f"  {n:<12} = {result.values[n]:<11.5g} {unit_of(n):<10} 95 %: "
             f"[{lo:.5g}, {hi:.5g}]{flag}"
@@ -266,24 +221,16 @@ def run(args: argparse.Namespace) -> int:
         for e, sig in holdout["fitted"].items():
             for s, v in sig.items():
                 lines.append(
-                    tr(
-                        f"  held-back {e} {s}: RMS {holdout['base'][e][s]:.4g} with "
-                        f"{base.name}, {v:.4g} fitted",
-                        f"  réservé {e} {s} : RMS {holdout['base'][e][s]:.4g} avec "
-                        f"{base.name}, {v:.4g} ajusté",
+                    _t(
+                        "  held-back {e} {s}: RMS {holdout:.4g} with {name}, {v:.4g} fitted",
+                        e=e,
+                        s=s,
+                        holdout=holdout["base"][e][s],
+                        name=base.name,
+                        v=v,
                     )
                 )
-    lines.append(
-        tr(
-            f"Parameters: {files.params} (use --params {files.params})",
-            f"Paramètres : {files.params} (à utiliser avec --params {files.params})",
-        )
-    )
-    lines.append(
-        tr(
-            f"Report: {files.html[next(iter(files.html))]}",
-            f"Rapport : {files.html[next(iter(files.html))]}",
-        )
-    )
+    lines.append(_t("Parameters: {params} (use --params {params})", params=files.params))
+    lines.append(_t("Report: {html}", html=files.html[next(iter(files.html))]))
     print("\n".join(lines))
     return 0

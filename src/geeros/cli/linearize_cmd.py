@@ -20,7 +20,7 @@ import numpy as np
 from geeros.cli.common import add_equations_option, add_param_options, params_from_args
 from geeros.cli.model_cmd import FORMATS_DATA, add_command, write_output
 from geeros.fileio import json_text
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.params import PRESETS, ParameterSet
 
 if TYPE_CHECKING:  # python-control and SciPy load in the handler
@@ -105,8 +105,8 @@ def _tf_lines(lin: Linearization) -> list[str]:
         zeros = _clean(np.sort_complex(ct.zeros(tf)), scale)
         lines.append(f"  {inp} -> {out}:  ({_poly(num)}) / ({_poly(den)})")
         zeros_text = _eig_text(zeros) if len(zeros) else "-"
-        lines.append(f"      {tr('poles', 'pôles')}: {_eig_text(poles)};  "
-                     f"{tr('zeros', 'zéros')}: {zeros_text}")  # fmt: skip
+        lines.append(f"      {_t('poles')}: {_eig_text(poles)};  "
+                     f"{_t('zeros')}: {zeros_text}")  # fmt: skip
     return lines
 
 
@@ -116,11 +116,13 @@ def full_text(lin: Linearization) -> str:
 
     n = len(lin.states)
     lines = [
-        tr(f"Jacobian linearisation about the upright equilibrium (variant {lin.variant!r},"
-           f" {lin.equations} equations, parameters {lin.params.name!r}): dx/dt = A x + B u",
-           f"Linéarisation (jacobienne) autour de l'équilibre vertical (variante"
-           f" {lin.variant!r}, équations {lin.equations}, paramètres {lin.params.name!r}) :"
-           " dx/dt = A x + B u"),
+        _t(
+            "Jacobian linearisation about the upright equilibrium (variant {variant!r}, "
+            "{equations} equations, parameters {name!r}): dx/dt = A x + B u",
+            variant=lin.variant,
+            equations=lin.equations,
+            name=lin.params.name
+        ),
         "",
         "A =",
         *_matrix(lin.A, lin.states, lin.states),
@@ -128,19 +130,21 @@ def full_text(lin: Linearization) -> str:
         "B =",
         *_matrix(lin.B, lin.states, lin.inputs),
         "",
-        tr("eigenvalues (rad/s): ", "valeurs propres (rad/s) : ") + _eig_text(
+        _t("eigenvalues (rad/s): ") + _eig_text(
             _clean(lin.eigenvalues, max(1.0, float(np.max(np.abs(lin.A)))))),
-        tr(f"controllability rank (inputs V_RD, V_RG): {lin.controllability_rank()} of {n}",
-           f"rang de commandabilité (entrées V_RD, V_RG) : {lin.controllability_rank()}"
-           f" sur {n}"),
-        tr(f"observability rank (measured {', '.join(MEASURED)}): {lin.observability_rank()}"
-           f" of {n}",
-           f"rang d'observabilité (mesures {', '.join(MEASURED)}) : {lin.observability_rank()}"
-           f" sur {n}"),
+        _t(
+            "controllability rank (inputs V_RD, V_RG): {lin} of {n}",
+            lin=lin.controllability_rank(),
+            n=n
+        ),
+        _t(
+            "observability rank (measured {MEASURED}): {lin} of {n}",
+            MEASURED=', '.join(MEASURED),
+            lin=lin.observability_rank(),
+            n=n
+        ),
         "",
-        tr("transfer functions (V_x = (V_RD + V_RG)/2, V_psi = (V_RD - V_RG)/2, eqs. 41-42):",
-           "fonctions de transfert (V_x = (V_RD + V_RG)/2, V_psi = (V_RD - V_RG)/2,"
-           " éq. 41-42) :"),
+        _t("transfer functions (V_x = (V_RD + V_RG)/2, V_psi = (V_RD - V_RG)/2, eqs. 41-42):"),
         *_tf_lines(lin),
     ]  # fmt: skip
     return "\n".join(lines)
@@ -149,10 +153,10 @@ def full_text(lin: Linearization) -> str:
 def seed_text(sl: SeedLinearization, printed: dict[str, dict[str, float]] | None) -> str:
     """Text output of ``geeros linearize --seed-style``, laid out as the seed prints it."""
     lines = [
-        tr(f"Seed-style model, eqs. (60)-(62): theta = 0 substituted (parameters"
-           f" {sl.params.name!r})",
-           f"Modèle à la manière du document, éq. (60)-(62) : theta = 0 substitué"
-           f" (paramètres {sl.params.name!r})"),
+        _t(
+            "Seed-style model, eqs. (60)-(62): theta = 0 substituted (parameters {name!r})",
+            name=sl.params.name
+        ),
         "",
     ]  # fmt: skip
     rows = []
@@ -167,19 +171,16 @@ def seed_text(sl: SeedLinearization, printed: dict[str, dict[str, float]] | None
     width = max(len(text) for text, _ in rows) + 4
     lines += [f"{text:<{width}}({number})" for text, number in rows]
     if printed is not None:
-        lines += ["", tr("The seed prints (its rounding, about 6e-5 relative):",
-                         "Le document affiche (son arrondi, environ 6e-5 relatif) :")]  # fmt: skip
+        lines += ["", _t("The seed prints (its rounding, about 6e-5 relative):")]  # fmt: skip
         for number, (eq, row) in zip((60, 61, 62), printed.items(), strict=True):
             ours = sl.coefficients()[eq]
             cells = ", ".join(f"{nm} {v:.10g} ({(v - ours[nm]) / abs(ours[nm]):+.1e})"
                               for nm, v in row.items())  # fmt: skip
             lines.append(f"  ({number}) {cells}")
-    lines += ["", tr("Warning: theta = 0 is not a linearisation; it drops the gravity terms"
-                     " and the unstable eigenvalue. Run without --seed-style for the"
-                     " Jacobian.",
-                     "Attention : theta = 0 n'est pas une linéarisation ; les termes de"
-                     " gravité et la valeur propre instable disparaissent. Sans --seed-style,"
-                     " la jacobienne est affichée.")]  # fmt: skip
+    lines += ["", _t(
+        "Warning: theta = 0 is not a linearisation; it drops the gravity terms and the unstable "
+        "eigenvalue. Run without --seed-style for the Jacobian."
+    )]  # fmt: skip
     return "\n".join(lines)
 
 
@@ -219,29 +220,24 @@ def register(subparsers: Any) -> None:
     p = add_command(
         subparsers,
         "linearize",
-        help=tr("linear model about the upright equilibrium (or the seed's eqs. 60-62)",
-                "modèle linéaire autour de l'équilibre vertical (ou éq. 60-62 du document)"),
-        description=tr(
-            "Linearise the model about the upright equilibrium at rest: A, B with labelled"
-            " states and inputs, eigenvalues, controllability and observability ranks, and"
-            " the transfer functions V_x -> theta, V_x -> v_m, V_psi -> xi. With"
-            " --seed-style, the seed's eqs. (60)-(62) (theta = 0 substituted) instead.",
-            "Linéarise le modèle autour de l'équilibre vertical au repos : A, B avec états et"
-            " entrées nommés, valeurs propres, rangs de commandabilité et d'observabilité, et"
-            " les fonctions de transfert V_x -> theta, V_x -> v_m, V_psi -> xi. Avec"
-            " --seed-style, les éq. (60)-(62) du document (theta = 0 substitué)."),
+        help=_t("linear model about the upright equilibrium (or the seed's eqs. 60-62)"),
+        description=_t(
+            "Linearise the model about the upright equilibrium at rest: A, B with labelled "
+            "states and inputs, eigenvalues, controllability and observability ranks, and the "
+            "transfer functions V_x -> theta, V_x -> v_m, V_psi -> xi. With --seed-style, the "
+            "seed's eqs. (60)-(62) (theta = 0 substituted) instead."
+        ),
     )  # fmt: skip
     add_param_options(p)
     p.add_argument("--seed-style", action="store_true",
-                   help=tr("the seed's eqs. (60)-(62): theta = 0 substituted, no gravity terms",
-                           "les éq. (60)-(62) du document : theta = 0 substitué, sans les"
-                           " termes de gravité"))  # fmt: skip
+                   help=_t(
+                       "the seed's eqs. (60)-(62): theta = 0 substituted, no gravity terms"
+                   ))  # fmt: skip
     p.add_argument("--variant", choices=("rigid", "inductance"), default="rigid",
-                   help=tr("model variant (default: %(default)s, inductance neglected)",
-                           "variante du modèle (défaut : %(default)s, inductance"
-                           " négligée)"))  # fmt: skip
+                   help=_t(
+                       "model variant (default: %(default)s, inductance neglected)"
+                   ))  # fmt: skip
     add_equations_option(p)
     p.add_argument("--format", choices=FORMATS_DATA, default="text",
-                   help=tr("output format (default: %(default)s)",
-                           "format de sortie (défaut : %(default)s)"))  # fmt: skip
+                   help=_t("output format (default: %(default)s)"))  # fmt: skip
     p.set_defaults(func=cmd_linearize)

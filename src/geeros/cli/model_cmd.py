@@ -27,7 +27,7 @@ import numpy as np
 from geeros.cli.common import add_equations_option, add_param_options, params_from_args
 from geeros.errors import GeerosInputError
 from geeros.fileio import json_text, write_text_atomic
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 
 FORMATS_EQ = ("text", "latex", "markdown")
@@ -42,7 +42,7 @@ def add_command(subparsers: Any, name: str, help: str, description: str) -> argp
     parser: argparse.ArgumentParser = subparsers.add_parser(
         name, help=help, description=description, add_help=False
     )
-    text = tr("show this help and exit", "afficher cette aide et quitter")
+    text = _t("show this help and exit")
     parser.add_argument("-h", "--help", action="help", help=text)
     return parser
 
@@ -66,16 +66,26 @@ def parse_assignments(items: Iterable[str], allowed: Sequence[str], option: str,
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise GeerosInputError(tr(f"{option} expects NAME=VALUE, got {item!r}",
-                                      f"{option} attend NOM=VALEUR, reçu {item!r}"))  # fmt: skip
+            raise GeerosInputError(_t(
+                "{option} expects NAME=VALUE, got {item!r}",
+                option=option,
+                item=item
+            ))  # fmt: skip
         if name not in allowed:
-            raise GeerosInputError(tr(
-                f"unknown {en} {name!r}; known: {', '.join(allowed)}",
-                f"nom d'{fr} inconnu {name!r} ; noms possibles : {', '.join(allowed)}",
+            raise GeerosInputError(_t(
+                "unknown {en} {name!r}; known: {allowed}",
+                en=en,
+                name=name,
+                allowed=', '.join(allowed),
+                fr=fr
             ))  # fmt: skip
         if name in out:
-            raise GeerosInputError(tr(f"{en} {name} is given twice",
-                                      f"{option} : {name} apparaît deux fois"))  # fmt: skip
+            raise GeerosInputError(_t(
+                "{en} {name} is given twice",
+                en=en,
+                name=name,
+                option=option
+            ))  # fmt: skip
         try:
             value = float(text)
         except ValueError:
@@ -84,9 +94,13 @@ def parse_assignments(items: Iterable[str], allowed: Sequence[str], option: str,
         else:
             ok = math.isfinite(value)
         if not ok:
-            raise GeerosInputError(tr(
-                f"{en} {name}: {text!r} is not a finite number",
-                f"{option} {name} : {text!r} n'est pas un nombre fini"))  # fmt: skip
+            raise GeerosInputError(_t(
+                "{en} {name}: {text!r} is not a finite number",
+                en=en,
+                name=name,
+                text=text,
+                option=option
+            ))  # fmt: skip
         out[name] = value
     return out
 
@@ -100,9 +114,8 @@ def _needs_sympy() -> None:
     try:
         import sympy  # noqa: F401
     except ModuleNotFoundError:
-        raise GeerosInputError(tr(
-            "this command needs SymPy, which is not installed: pip install 'geeros[derive]'",
-            "cette commande nécessite SymPy, non installé : pip install 'geeros[derive]'",
+        raise GeerosInputError(_t(
+            "this command needs SymPy, which is not installed: pip install 'geeros[derive]'"
         )) from None  # fmt: skip
 
 
@@ -123,9 +136,12 @@ def cmd_equations(args: argparse.Namespace) -> int:
     bad = [k for k in numbers if k not in eqs]
     if bad:
         lo, hi = min(eqs), max(eqs)
-        raise GeerosInputError(tr(
-            f"no equation {bad[0]}: the derivation numbers its equations {lo} to {hi}",
-            f"pas d'équation {bad[0]} : les équations sont numérotées de {lo} à {hi}"))  # fmt: skip
+        raise GeerosInputError(_t(
+            "no equation {bad}: the derivation numbers its equations {lo} to {hi}",
+            bad=bad[0],
+            lo=lo,
+            hi=hi
+        ))  # fmt: skip
     write_output("\n\n".join(eqs[k] for k in numbers))
     return 0
 
@@ -140,28 +156,31 @@ def cmd_errata(args: argparse.Namespace) -> int:
     from geeros.model import printing
 
     # The paths first: a bad one is refused before the derivation (tens of seconds).
-    what = tr("errata file", "fichier d'errata")
+    what = _t("errata file")
     current = read_input_text(args.check, what) if args.check is not None else None
     if args.write is not None:
         check_output_path(args.write, what)
     text = printing.errata_markdown()
     if current is not None:
         if current != text:
-            sys.stderr.write(tr(f"{args.check} is stale: regenerate it with"
-                                f" geeros model errata --write {args.check}\n",
-                                f"{args.check} n'est pas à jour : régénérez-le avec"
-                                f" geeros model errata --write {args.check}\n"))  # fmt: skip
+            sys.stderr.write(_t(
+                "{check} is stale: regenerate it with geeros model errata --write {check}\n",
+                check=args.check
+            ))  # fmt: skip
             return 1
-        write_output(tr(f"{args.check} is up to date", f"{args.check} est à jour"))
+        write_output(_t("{check} is up to date", check=args.check))
         return 0
     if args.write is not None:
         try:
             write_text_atomic(args.write, text)
         except OSError as exc:
-            raise GeerosInputError(tr(f"cannot write {args.write}: {exc.strerror}",
-                                      f"écriture impossible de {args.write} : {exc.strerror}")
+            raise GeerosInputError(_t(
+                "cannot write {write}: {strerror}",
+                write=args.write,
+                strerror=exc.strerror
+            )
                                    ) from None  # fmt: skip
-        write_output(tr(f"wrote {args.write}", f"{args.write} écrit"))
+        write_output(_t("wrote {write}", write=args.write))
         return 0
     write_output(text)
     return 0
@@ -199,9 +218,9 @@ def evaluate(params: ParameterSet, states: dict[str, float], inputs: dict[str, f
     names = [s.name for s in states_of(variant)]  # type: ignore[arg-type]
     x = np.array([states.get(nm, 0.0) for nm in names])
     if set(inputs) & {"V_x", "V_psi"} and set(inputs) & {"V_RD", "V_RG"}:
-        raise GeerosInputError(tr("give the inputs as V_RD, V_RG or as V_x, V_psi, not both",
-                                  "donnez les entrées en V_RD, V_RG ou en V_x, V_psi, pas les"
-                                  " deux"))  # fmt: skip
+        raise GeerosInputError(_t(
+            "give the inputs as V_RD, V_RG or as V_x, V_psi, not both"
+        ))  # fmt: skip
     if set(inputs) & {"V_x", "V_psi"}:
         u = V_from_Vx_Vpsi(inputs.get("V_x", 0.0), inputs.get("V_psi", 0.0))
     else:
@@ -230,14 +249,16 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.format == "json":
         write_output(json_text(result))
         return 0
-    lines = [tr(f"Model {args.variant!r}, {args.equations} equations, parameters"
-                f" {params.name!r}",
-                f"Modèle {args.variant!r}, équations {args.equations}, paramètres"
-                f" {params.name!r}"),
-             tr("inputs:", "entrées :") + "  " + "  ".join(
+    lines = [_t(
+        "Model {variant!r}, {equations} equations, parameters {name!r}",
+        variant=args.variant,
+        equations=args.equations,
+        name=params.name
+    ),
+             _t("inputs:") + "  " + "  ".join(
                  f"{k} = {v:.6g} V" for k, v in result["inputs"].items()),
-             f"{tr('state', 'état'):>10} {tr('value', 'valeur'):>14}   {'':>12} "
-             f"{tr('derivative', 'dérivée'):>16}"]  # fmt: skip
+             f"{_t('state'):>10} {_t('value'):>14}   {'':>12} "
+             f"{_t('derivative'):>16}"]  # fmt: skip
     for nm in names:
         lines.append(f"{nm:>10} {result['states'][nm]:>14.8g}   {'d' + nm + '/dt':>12}"
                      f" {result['derivative']['d' + nm + '/dt']:>16.10g}")  # fmt: skip
@@ -253,10 +274,8 @@ def register(subparsers: Any) -> None:
     model = add_command(
         subparsers,
         "model",
-        help=tr("the model: equations, errata of the seed, one evaluation of f",
-                "le modèle : équations, errata du document, une évaluation de f"),
-        description=tr("The Geeros model derived with the Lagrange formalism (eqs. 1-62).",
-                       "Le modèle du Geeros établi par le formalisme de Lagrange (éq. 1-62)."),
+        help=_t("the model: equations, errata of the seed, one evaluation of f"),
+        description=_t("The Geeros model derived with the Lagrange formalism (eqs. 1-62)."),
     )  # fmt: skip
     model.set_defaults(func=lambda _args: _usage(model))
     sub = model.add_subparsers(dest="model_command", metavar="SUBCOMMAND")
@@ -264,73 +283,65 @@ def register(subparsers: Any) -> None:
     eqs = add_command(
         sub,
         "equations",
-        help=tr("print the derivation's equations", "afficher les équations de la dérivation"),
-        description=tr("Print the equations of the derivation with their numbers (the seed's"
-                       " numbering). Derivatives are written with primes in text.",
-                       "Affiche les équations de la dérivation avec leur numéro (celui du"
-                       " document). En texte, les dérivées sont notées avec des primes."),
+        help=_t("print the derivation's equations"),
+        description=_t(
+            "Print the equations of the derivation with their numbers (the seed's numbering). "
+            "Derivatives are written with primes in text."
+        ),
     )  # fmt: skip
     eqs.add_argument("--eq", type=int, action="append", metavar="N",
-                     help=tr("equation number (repeatable; default: all)",
-                             "numéro d'équation (répétable ; défaut : toutes)"))  # fmt: skip
+                     help=_t("equation number (repeatable; default: all)"))  # fmt: skip
     eqs.add_argument("--format", choices=FORMATS_EQ, default="text",
-                     help=tr("output format (default: %(default)s)",
-                             "format de sortie (défaut : %(default)s)"))  # fmt: skip
+                     help=_t("output format (default: %(default)s)"))  # fmt: skip
     eqs.add_argument("--seed-notation", action="store_true",
-                     help=tr("print with the seed's single motor constant K = K_t = K_b and"
-                             " without the external forces Q",
-                             "afficher avec la constante unique K = K_t = K_b du document et"
-                             " sans les forces extérieures Q"))  # fmt: skip
+                     help=_t(
+                         "print with the seed's single motor constant K = K_t = K_b and without "
+                         "the external forces Q"
+                     ))  # fmt: skip
     eqs.set_defaults(func=cmd_equations)
 
     err = add_command(
         sub,
         "errata",
-        help=tr("the seed's defects, generated from the derivation",
-                "les défauts du document, générés depuis la dérivation"),
-        description=tr("Print (Markdown) the list of the seed's defects with the corrected"
-                       " equations, generated from the derivation (docs/errata.md).",
-                       "Affiche (Markdown) la liste des défauts du document avec les"
-                       " équations corrigées, générée depuis la dérivation"
-                       " (docs/errata.md)."),
+        help=_t("the seed's defects, generated from the derivation"),
+        description=_t(
+            "Print (Markdown) the list of the seed's defects with the corrected equations, "
+            "generated from the derivation (docs/errata.md)."
+        ),
     )  # fmt: skip
     group = err.add_mutually_exclusive_group()
     group.add_argument("--write", metavar="PATH",
-                       help=tr("write the errata to PATH (atomically) instead of printing it",
-                               "écrire l'errata dans PATH (atomiquement) au lieu de"
-                               " l'afficher"))  # fmt: skip
+                       help=_t(
+                           "write the errata to PATH (atomically) instead of printing it"
+                       ))  # fmt: skip
     group.add_argument("--check", metavar="PATH",
-                       help=tr("exit 1 if PATH differs from the generated errata",
-                               "code de sortie 1 si PATH diffère de l'errata généré"))  # fmt: skip
+                       help=_t("exit 1 if PATH differs from the generated errata"))  # fmt: skip
     err.set_defaults(func=cmd_errata)
 
     ev = add_command(
         sub,
         "eval",
-        help=tr("evaluate dx/dt at one state and input", "évaluer dx/dt en un état et une entrée"),
-        description=tr("Evaluate the state derivative dx/dt = f(t, x, u, params) at one point"
-                       " (generated kernels). Unspecified states and inputs are zero.",
-                       "Évalue la dérivée d'état dx/dt = f(t, x, u, params) en un point"
-                       " (noyaux générés). Les états et entrées non donnés valent zéro."),
+        help=_t("evaluate dx/dt at one state and input"),
+        description=_t(
+            "Evaluate the state derivative dx/dt = f(t, x, u, params) at one point (generated "
+            "kernels). Unspecified states and inputs are zero."
+        ),
     )  # fmt: skip
     ev.add_argument("--state", metavar="NAME=VALUE", nargs="+", action="extend", default=[],
-                    help=tr("state values: x_m y_m psi theta_m theta v_m omega xi (and i_RD"
-                            " i_RG for --variant inductance), SI units",
-                            "valeurs d'état : x_m y_m psi theta_m theta v_m omega xi (et i_RD"
-                            " i_RG avec --variant inductance), unités SI"))  # fmt: skip
+                    help=_t(
+                        "state values: x_m y_m psi theta_m theta v_m omega xi (and i_RD i_RG for "
+                        "--variant inductance), SI units"
+                    ))  # fmt: skip
     ev.add_argument("--input", metavar="NAME=VALUE", nargs="+", action="extend", default=[],
-                    help=tr("input voltages V_RD, V_RG, or the seed's V_x, V_psi (V)",
-                            "tensions d'entrée V_RD, V_RG, ou V_x, V_psi du document"
-                            " (V)"))  # fmt: skip
+                    help=_t("input voltages V_RD, V_RG, or the seed's V_x, V_psi (V)"))  # fmt: skip
     ev.add_argument("--variant", choices=("rigid", "inductance"), default="rigid",
-                    help=tr("model variant (default: %(default)s, inductance neglected)",
-                            "variante du modèle (défaut : %(default)s, inductance"
-                            " négligée)"))  # fmt: skip
+                    help=_t(
+                        "model variant (default: %(default)s, inductance neglected)"
+                    ))  # fmt: skip
     add_equations_option(ev)
     add_param_options(ev)
     ev.add_argument("--format", choices=FORMATS_DATA, default="text",
-                    help=tr("output format (default: %(default)s)",
-                            "format de sortie (défaut : %(default)s)"))  # fmt: skip
+                    help=_t("output format (default: %(default)s)"))  # fmt: skip
     ev.set_defaults(func=cmd_eval)
 
 

@@ -20,7 +20,7 @@ from typing import Any, TextIO
 from geeros.cli.common import add_equations_option, add_report_lang_option
 from geeros.errors import GeerosInputError
 from geeros.fileio import json_text
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 #: Show progress only for runs that last longer than this (wall-clock s).
 PROGRESS_AFTER_S = 2.0
@@ -30,99 +30,82 @@ def register(subparsers: Any) -> None:
     """Add the ``simulate`` command."""
     p = subparsers.add_parser(
         "simulate",
-        help=tr("run a scenario and write its report", "simuler un scénario et écrire son rapport"),
-        description=tr(
+        help=_t("run a scenario and write its report"),
+        description=_t(
             "Closed-loop simulation of a scenario (file, or a shipped name: default, balance, "
-            "push, figure8, payload, fall), then a report with plots and an animation.",
-            "Simulation en boucle fermée d'un scénario (fichier, ou nom fourni : default, "
-            "balance, push, figure8, payload, fall), puis un rapport avec courbes et animation.",
+            "push, figure8, payload, fall), then a report with plots and an animation."
         ),
     )
     p.add_argument(
         "scenario",
         metavar="SCENARIO",
         nargs="?",
-        help=tr("scenario file or shipped name", "fichier de scénario ou nom fourni"),
+        help=_t("scenario file or shipped name"),
     )
     p.add_argument(
         "--from-study",
         metavar="DIR",
-        help=tr(
-            "re-run one robot of a study (with --robot K): the same metrics, every signal",
-            "relancer un robot d'une étude (avec --robot K) : mêmes indicateurs, tous les signaux",
-        ),
+        help=_t("re-run one robot of a study (with --robot K): the same metrics, every signal"),
     )
-    p.add_argument(
-        "--robot", type=int, metavar="K", help=tr("robot of --from-study", "robot de --from-study")
-    )
+    p.add_argument("--robot", type=int, metavar="K", help=_t("robot of --from-study"))
     p.add_argument(
         "--controller",
         choices=("stock", "lqr", "place"),
-        help=tr(
-            "controller (default: the scenario's)", "correcteur (par défaut : celui du scénario)"
-        ),
+        help=_t("controller (default: the scenario's)"),
     )
     p.add_argument(
         "--out",
         metavar="DIR",
-        help=tr(
-            "report directory (default: out/<scenario name>)",
-            "dossier du rapport (par défaut : out/<nom du scénario>)",
-        ),
+        help=_t("report directory (default: out/<scenario name>)"),
     )
     p.add_argument(
         "--duration",
         type=float,
         metavar="S",
-        help=tr("simulated time (s), at most 3600", "durée simulée (s), au plus 3600"),
+        help=_t("simulated time (s), at most 3600"),
     )
     p.add_argument(
         "--max-memory",
         type=float,
         metavar="MB",
-        help=tr(
+        help=_t(
             "lift the memory limit of a run (default 2048 MiB: robots x samples x signals, "
-            "estimated before it starts; docs/scenarios.md, Limits)",
-            "relever la limite de mémoire d'une simulation (défaut 2048 Mio : robots x "
-            "échantillons x signaux, estimée avant le départ ; docs/scenarios.md, Limites)",
+            "estimated before it starts; docs/scenarios.md, Limits)"
         ),
     )
-    p.add_argument("--seed", type=int, metavar="N", help=tr("noise seed", "graine du bruit"))
+    p.add_argument("--seed", type=int, metavar="N", help=_t("noise seed"))
     p.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help=tr("override one parameter (repeatable)", "modifier un paramètre (répétable)"),
+        help=_t("override one parameter (repeatable)"),
     )
     p.add_argument(
         "--params",
         metavar="FILE",
-        help=tr("TOML parameter file, e.g. from geeros identify (replaces the scenario's "
-                "parameters; --set applies on top)",
-                "fichier de paramètres TOML, p. ex. de geeros identify (remplace ceux du "
-                "scénario ; --set s'applique ensuite)"),
+        help=_t(
+            "TOML parameter file, e.g. from geeros identify (replaces the scenario's parameters; "
+            "--set applies on top)"
+        ),
     )  # fmt: skip
     add_equations_option(p, default=None)
     p.add_argument(
         "--ideal-sensors",
         action="store_true",
-        help=tr(
-            "exact measurements (no noise, filter, quantisation)",
-            "mesures exactes (sans bruit, filtre ni quantification)",
-        ),
+        help=_t("exact measurements (no noise, filter, quantisation)"),
     )
     p.add_argument(
         "--no-animation",
         action="store_true",
-        help=tr("skip the animation (faster)", "sans animation (plus rapide)"),
+        help=_t("skip the animation (faster)"),
     )
     add_report_lang_option(p)
     p.add_argument(
         "--format",
         choices=("text", "json"),
         default="text",
-        help=tr("summary format on stdout", "format du résumé sur la sortie standard"),
+        help=_t("summary format on stdout"),
     )
     p.set_defaults(func=run)
 
@@ -144,7 +127,7 @@ class Progress:
         self.shown = True
         filled = round(self.width * min(max(fraction, 0.0), 1.0))
         bar = "#" * filled + " " * (self.width - filled)
-        label = tr("simulating", "simulation")
+        label = _t("simulating")
         self.stream.write(f"\r{label} [{bar}] {100 * fraction:5.1f} %  {elapsed:5.1f} s")
         self.stream.flush()
 
@@ -163,9 +146,7 @@ def run(args: argparse.Namespace) -> int:
         raise  # the CLI turns it into a message and exit code 2
     except Exception as exc:  # an internal failure: say so, keep the trace for a bug report
         traceback.print_exc(file=sys.stderr)
-        sys.stderr.write(
-            tr(f"geeros: internal error: {exc}\n", f"geeros : erreur interne : {exc}\n")
-        )
+        sys.stderr.write(_t("geeros: internal error: {exc}\n", exc=exc))
         return 1
 
 
@@ -180,8 +161,7 @@ def _run(args: argparse.Namespace) -> int:
         scenario, config = _from_study(args)
     elif args.scenario is None:
         raise GeerosInputError(
-            tr("give a SCENARIO, or --from-study DIR --robot K",
-               "donner un SCENARIO, ou --from-study DOSSIER --robot K")
+            _t("give a SCENARIO, or --from-study DIR --robot K")
         )  # fmt: skip
     else:
         scenario = load_scenario(args.scenario)
@@ -218,7 +198,7 @@ def _run(args: argparse.Namespace) -> int:
     run_s = time.monotonic() - t0
 
     # 3. The report, all at once.
-    sys.stderr.write(tr("writing the report...\n", "écriture du rapport...\n"))
+    sys.stderr.write(_t("writing the report...\n"))
     try:
         files = write_report(
             result, out_dir, lang=args.report_lang, scenario=scenario,
@@ -227,10 +207,7 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as exc:  # the directory cannot be written (nothing is left half-written)
         why = exc.strerror or str(exc)
         raise GeerosInputError(
-            tr(
-                f"cannot write the report in {str(out_dir)!r}: {why}",
-                f"impossible d'écrire le rapport dans {str(out_dir)!r} : {why}",
-            )
+            _t("cannot write the report in {out_dir!r}: {why}", out_dir=str(out_dir), why=why)
         ) from None
     metrics = result.metrics()
     if args.format == "json":
@@ -247,15 +224,17 @@ def _from_study(args: argparse.Namespace) -> tuple[Any, Any]:
     from geeros.study.runner import rerun_config
 
     if args.robot is None:
-        raise GeerosInputError(tr("--from-study needs --robot K", "--from-study demande --robot K"))
+        raise GeerosInputError(_t("--from-study needs --robot K"))
     changed = [o for o, v in (("SCENARIO", args.scenario), ("--controller", args.controller),
                               ("--duration", args.duration), ("--seed", args.seed),
                               ("--set", args.set), ("--equations", args.equations),
                               ("--ideal-sensors", args.ideal_sensors)) if v]  # fmt: skip
     if changed:
         raise GeerosInputError(
-            tr(f"--from-study re-runs the robot as the study ran it: {changed[0]} not allowed",
-               f"--from-study relance le robot tel que l'étude l'a simulé : {changed[0]} refusé")
+            _t(
+                "--from-study re-runs the robot as the study ran it: {changed} not allowed",
+                changed=changed[0]
+            )
         )  # fmt: skip
     config, base = rerun_config(args.from_study, args.robot)
     return replace(base, name=config.name, config=config), config
@@ -291,43 +270,46 @@ def format_summary(
     c = result.meta.get("controller", "?")
     sim_s = float(result.t[-1])
     lines = [
-        tr(
-            f"Scenario {name}: {sim_s:.2f} s simulated in {run_s:.2f} s, controller {c}",
-            f"Scénario {name} : {sim_s:.2f} s simulées en {run_s:.2f} s, correcteur {c}",
+        _t(
+            "Scenario {name}: {sim_s:.2f} s simulated in {run_s:.2f} s, controller {c}",
+            name=name,
+            sim_s=sim_s,
+            run_s=run_s,
+            c=c,
         ),
     ]
     rows: list[tuple[str, Callable[[dict[str, Any]], str]]] = [
-        (tr("max tilt (deg)", "inclinaison max (deg)"), lambda m: _value(m["max_tilt_deg"], ".2f")),
+        (_t("max tilt (deg)"), lambda m: _value(m["max_tilt_deg"], ".2f")),
         (
-            tr("settling time (s)", "temps d'établissement (s)"),
+            _t("settling time (s)"),
             lambda m: _value(m["settling_time_s"], ".2f"),
         ),
         (
-            tr("speed error RMS (cm/s)", "erreur de vitesse eff. (cm/s)"),
+            _t("speed error RMS (cm/s)"),
             lambda m: _value(m["speed_rms_error"], ".2f", 100.0),
         ),
         (
-            tr("yaw-rate error RMS (deg/s)", "erreur de lacet eff. (deg/s)"),
+            _t("yaw-rate error RMS (deg/s)"),
             lambda m: _value(m["yaw_rate_rms_error"], ".2f", 180.0 / math.pi),
         ),
-        (tr("peak voltage (V)", "tension max (V)"), lambda m: _value(m["peak_voltage"], ".2f")),
+        (_t("peak voltage (V)"), lambda m: _value(m["peak_voltage"], ".2f")),
         (
-            tr("time saturated (s)", "temps en saturation (s)"),
+            _t("time saturated (s)"),
             lambda m: _value(m["saturation_time_s"], ".2f"),
         ),
     ]
     for i, m in enumerate(metrics):
-        prefix = f"  {tr('robot', 'robot')} {i}: " if len(metrics) > 1 else "  "
+        prefix = f"  {_t('robot')} {i}: " if len(metrics) > 1 else "  "
         status = str(result.status[i])
         if m["fell"]:
             when = _value(m["fall_time_s"], ".2f")
-            outcome = tr(f"FELL at t = {when} s", f"CHUTE à t = {when} s")
+            outcome = _t("FELL at t = {when} s", when=when)
         elif status == "diverged":
-            outcome = tr("DIVERGED (numerical failure)", "DIVERGENCE (échec numérique)")
+            outcome = _t("DIVERGED (numerical failure)")
         else:
-            outcome = tr("stayed up", "resté debout")
+            outcome = _t("stayed up")
         lines.append(prefix + outcome)
         width = max(len(label) for label, _ in rows)
         lines += [f"    {label:<{width}}  {fn(m)}" for label, fn in rows]
-    lines.append(tr(f"Report: {report}", f"Rapport : {report}"))
+    lines.append(_t("Report: {report}", report=report))
     return "\n".join(lines) + "\n"

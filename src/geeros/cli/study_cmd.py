@@ -12,44 +12,36 @@ import argparse
 import sys
 from typing import Any
 
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 
 def register(subparsers: Any) -> None:
     """Add the ``study`` command."""
     p = subparsers.add_parser(
         "study",
-        help=tr("Monte Carlo, sweeps, regions of attraction over many robots",
-                "Monte-Carlo, balayages, régions d'attraction sur de nombreux robots"),
-        description=tr(
+        help=_t("Monte Carlo, sweeps, regions of attraction over many robots"),
+        description=_t(
             "Run a study (docs/studies.md): a base scenario and what varies, chunk by chunk; "
-            "stopped or killed, the same command resumes from the last completed chunk.",
-            "Exécuter une étude (docs/studies.md) : un scénario de base et ce qui varie, par "
-            "paquets ; interrompue ou tuée, la même commande reprend au dernier paquet fini.",
+            "stopped or killed, the same command resumes from the last completed chunk."
         ),
     )  # fmt: skip
-    p.add_argument("study", metavar="STUDY.toml", help=tr("study file", "fichier d'étude"))
+    p.add_argument("study", metavar="STUDY.toml", help=_t("study file"))
     p.add_argument("--out", metavar="DIR",
-                   help=tr("study directory (default: out/<study name>)",
-                           "dossier de l'étude (par défaut : out/<nom de l'étude>)"))  # fmt: skip
+                   help=_t("study directory (default: out/<study name>)"))  # fmt: skip
     p.add_argument("--scheduler", default="local", metavar="local|ADDRESS",
-                   help=tr("'local' (processes on every core) or a Dask scheduler address",
-                           "'local' (processus sur chaque cœur) ou l'adresse d'un "
-                           "ordonnanceur Dask"))  # fmt: skip
+                   help=_t(
+                       "'local' (processes on every core) or a Dask scheduler address"
+                   ))  # fmt: skip
     p.add_argument("--chunk", type=int, metavar="N",
-                   help=tr("robots per chunk (default: the study's)",
-                           "robots par paquet (par défaut : celui de l'étude)"))  # fmt: skip
+                   help=_t("robots per chunk (default: the study's)"))  # fmt: skip
     p.add_argument("--workers", type=int, metavar="N",
-                   help=tr("local processes (default: every core)",
-                           "processus locaux (par défaut : tous les cœurs)"))  # fmt: skip
+                   help=_t("local processes (default: every core)"))  # fmt: skip
     p.add_argument(
         "--no-progress",
         action="store_true",
-        help=tr("no progress bar", "sans barre de progression"),
+        help=_t("no progress bar"),
     )
-    p.add_argument(
-        "--no-report", action="store_true", help=tr("no HTML report", "sans rapport HTML")
-    )
+    p.add_argument("--no-report", action="store_true", help=_t("no HTML report"))
     p.set_defaults(func=run)
 
 
@@ -67,21 +59,28 @@ def run(args: argparse.Namespace) -> int:
                             workers=args.workers, progress=not args.no_progress,
                             report=not args.no_report)  # fmt: skip
     except StudyInterrupted as stop:
-        sys.stderr.write(tr(
-            f"stopped: {stop.done} of {stop.total} robots done and kept in {out}; run the "
-            "same command again to resume\n",
-            f"arrêt : {stop.done} robots sur {stop.total} faits et gardés dans {out} ; "
-            "relancer la même commande pour reprendre\n"))  # fmt: skip
+        sys.stderr.write(_t(
+            "stopped: {done} of {total} robots done and kept in {out}; run the same command "
+            "again to resume\n",
+            done=stop.done,
+            total=stop.total,
+            out=out
+        ))  # fmt: skip
         return 130
     c = outcome.counts
     n = sum(c.values())
-    print(tr(f"Study {spec.name}: {n} robots ({outcome.resumed_from} from a previous run): "
-             f"{c['ok']} stayed up, {c['fell']} fell, {c['diverged']} diverged, "
-             f"{c['invalid']} invalid",
-             f"Étude {spec.name} : {n} robots ({outcome.resumed_from} d'une exécution "
-             f"précédente) : {c['ok']} restés debout, {c['fell']} tombés, {c['diverged']} "
-             f"divergents, {c['invalid']} invalides"))  # fmt: skip
-    print(tr(f"Results: {outcome.robots}", f"Résultats : {outcome.robots}"))
+    print(_t(
+        "Study {name}: {n} robots ({resumed_from} from a previous run): {c} stayed up, {c2} "
+        "fell, {c3} diverged, {c4} invalid",
+        name=spec.name,
+        n=n,
+        resumed_from=outcome.resumed_from,
+        c=c['ok'],
+        c2=c['fell'],
+        c3=c['diverged'],
+        c4=c['invalid']
+    ))  # fmt: skip
+    print(_t("Results: {robots}", robots=outcome.robots))
     if outcome.report is not None:
-        print(tr(f"Report: {outcome.report}", f"Rapport : {outcome.report}"))
+        print(_t("Report: {report}", report=outcome.report))
     return 0

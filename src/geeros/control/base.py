@@ -106,10 +106,12 @@ class Measurements:
         names = [f.name for f in fields(cls) if f.name != "t"]
         unknown = sorted(set(values) - set(names))
         if unknown:
-            from geeros.i18n import tr
+            from geeros.i18n import _t
 
-            raise TypeError(tr(f"Measurements has no field {', '.join(unknown)}",
-                               f"Measurements n'a pas de champ {', '.join(unknown)}"))  # fmt: skip
+            raise TypeError(_t(
+                "Measurements has no field {unknown}",
+                unknown=', '.join(unknown)
+            ))  # fmt: skip
         arrays = {
             k: np.broadcast_to(np.asarray(values.get(k, 0.0), float), (n,)).copy() for k in names
         }

@@ -32,6 +32,7 @@ import numpy as np
 from geeros import robot
 from geeros.control.base import Measurements, References
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.robot import MULTIPLIERS, STOCK_GAINS  # the robot's, re-exported here
 
 #: The stock law as state feedback (architecture doc): K_b = [Kiomega, Kpvx, Kpomega, Kivx].
@@ -44,9 +45,16 @@ def _per_robot(value: Any, n: int, name: str) -> np.ndarray:
     if arr.ndim == 0 or arr.shape == (n,):
         out = np.broadcast_to(arr, (n,)).copy()
     else:
-        raise GeerosInputError(f"{name} must be a number or have shape ({n},), got {arr.shape}")
+        raise GeerosInputError(
+            _t(
+                "{name} must be a number or have shape ({n},), got {shape}",
+                name=name,
+                n=n,
+                shape=arr.shape,
+            )
+        )
     if not np.all(np.isfinite(out)):
-        raise GeerosInputError(f"{name} must be finite")
+        raise GeerosInputError(_t("{name} must be finite", name=name))
     return out
 
 
@@ -74,7 +82,11 @@ class _Multipliers:
         for k, v in values.items():
             if k not in MULTIPLIERS:
                 raise GeerosInputError(
-                    f"unknown gain multiplier {k!r}; known: {', '.join(MULTIPLIERS)}"
+                    _t(
+                        "unknown gain multiplier {k!r}; known: {MULTIPLIERS}",
+                        k=k,
+                        MULTIPLIERS=", ".join(MULTIPLIERS),
+                    )
                 )
             self.mult[k] = _per_robot(v, self.n, k)
 
@@ -111,7 +123,11 @@ class StockController(_Multipliers):
         unknown = set(gains or {}) - set(STOCK_GAINS)
         if unknown:
             raise GeerosInputError(
-                f"unknown stock gain(s) {sorted(unknown)}; known: {', '.join(STOCK_GAINS)}"
+                _t(
+                    "unknown stock gain(s) {unknown}; known: {STOCK_GAINS}",
+                    unknown=sorted(unknown),
+                    STOCK_GAINS=", ".join(STOCK_GAINS),
+                )
             )
         self.gains_in = {**STOCK_GAINS, **(gains or {})}
         self.n = 0
@@ -206,10 +222,13 @@ class StateFeedbackController(_Multipliers):
         self.K_b_in = np.asarray(K_b, float)
         self.K_y_in = np.asarray(K_y, float)
         if self.K_b_in.shape[-1:] != (4,) or self.K_y_in.shape[-1:] != (2,):
-            raise GeerosInputError(f"K_b must be (4,) or (N, 4) and K_y (2,) or (N, 2); got "
-                                   f"{self.K_b_in.shape}, {self.K_y_in.shape}")  # fmt: skip
+            raise GeerosInputError(_t(
+                "K_b must be (4,) or (N, 4) and K_y (2,) or (N, 2); got {shape}, {shape2}",
+                shape=self.K_b_in.shape,
+                shape2=self.K_y_in.shape
+            ))  # fmt: skip
         if not (np.all(np.isfinite(self.K_b_in)) and np.all(np.isfinite(self.K_y_in))):
-            raise GeerosInputError("state-feedback gains must be finite")
+            raise GeerosInputError(_t("state-feedback gains must be finite"))
         self.name = name
         self.n = 0
         self.reset(self.K_b_in.shape[0] if self.K_b_in.ndim == 2 else 1)
@@ -231,7 +250,9 @@ class StateFeedbackController(_Multipliers):
         """
         for K in (self.K_b_in, self.K_y_in):
             if K.ndim == 2 and K.shape[0] != n:
-                raise GeerosInputError(f"gains given for {K.shape[0]} robots, batch has {n}")
+                raise GeerosInputError(
+                    _t("gains given for {shape} robots, batch has {n}", shape=K.shape[0], n=n)
+                )
         self.n = n
         self.K_b = np.broadcast_to(self.K_b_in, (n, 4)).copy()
         self.K_y = np.broadcast_to(self.K_y_in, (n, 2)).copy()
@@ -285,8 +306,12 @@ def _known_options(name: str, options: dict[str, Any], known: tuple[str, ...]) -
     known = tuple(k for k in known if k != "dt")  # the period is control_dt
     unknown = sorted(set(options) - set(known))
     if unknown:
-        raise GeerosInputError(f"unknown option(s) {', '.join(unknown)} for the {name} "
-                               f"controller; known: {', '.join(known)}")  # fmt: skip
+        raise GeerosInputError(_t(
+            "unknown option(s) {unknown} for the {name} controller; known: {known}",
+            unknown=', '.join(unknown),
+            name=name,
+            known=', '.join(known)
+        ))  # fmt: skip
 
 
 def make_controller(name: str, params: Any, control_dt: float = 0.01, **options: Any) -> Any:
@@ -329,4 +354,10 @@ def make_controller(name: str, params: Any, control_dt: float = 0.01, **options:
         else:
             d = design.place(params, dt=control_dt, **options)
         return StateFeedbackController(d.K_b, d.K_y, name=name)
-    raise GeerosInputError(f"unknown controller {name!r}; use one of {', '.join(CONTROLLERS)}")
+    raise GeerosInputError(
+        _t(
+            "unknown controller {name!r}; use one of {CONTROLLERS}",
+            name=name,
+            CONTROLLERS=", ".join(CONTROLLERS),
+        )
+    )

@@ -72,7 +72,7 @@ from geeros.control.design_inputs import (
 )
 from geeros.control.design_result import Design
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 
 __all__ = [
@@ -259,17 +259,18 @@ def _models(params: ParameterSet, dt: float) -> AugmentedModels:
     """The augmented blocks, refused unless ``params`` is a ParameterSet and they are finite."""
     if not isinstance(params, ParameterSet):
         raise GeerosInputError(
-            tr(f"params must be a ParameterSet (e.g. geeros.preset()), got {type(params).__name__}",
-               f"params doit être un ParameterSet (p. ex. geeros.preset()), reçu "
-               f"{type(params).__name__}")
+            _t(
+                "params must be a ParameterSet (e.g. geeros.preset()), got {params_type}",
+                params_type=type(params).__name__
+            )
         )  # fmt: skip
     dt = check_dt(dt)
     if params.g <= 0.0:
         raise GeerosInputError(
-            tr("parameter g = 0: without gravity there is nothing to balance against (the "
-               "balance loop is not controllable); a design needs g > 0",
-               "paramètre g = 0 : sans pesanteur il n'y a rien à équilibrer (la boucle "
-               "d'équilibre n'est pas commandable) ; une synthèse demande g > 0")
+            _t(
+                "parameter g = 0: without gravity there is nothing to balance against (the "
+                "balance loop is not controllable); a design needs g > 0"
+            )
         )  # fmt: skip
     try:
         models = augmented_models(params, dt)
@@ -277,8 +278,7 @@ def _models(params: ParameterSet, dt: float) -> AugmentedModels:
         if isinstance(exc, GeerosInputError):
             raise
         raise GeerosInputError(
-            tr(f"the linear model cannot be computed with these parameters: {exc}",
-               f"le modèle linéaire ne peut être calculé avec ces paramètres : {exc}")
+            _t("the linear model cannot be computed with these parameters: {exc}", exc=exc)
         ) from None  # fmt: skip
     check_finite_model(models)
     return models
@@ -298,10 +298,13 @@ def _make_design(
     K_y = np.asarray(K_y, float).reshape(2)
     if not (np.all(np.isfinite(K_b)) and np.all(np.isfinite(K_y))):
         raise GeerosInputError(
-            tr(f"the {kind} design gave non-finite gains with these inputs (K_b = "
-               f"{K_b.tolist()}, K_y = {K_y.tolist()}): numerically singular",
-               f"la synthèse {kind} donne des gains non finis avec ces entrées (K_b = "
-               f"{K_b.tolist()}, K_y = {K_y.tolist()}) : numériquement singulière")
+            _t(
+                "the {kind} design gave non-finite gains with these inputs (K_b = {K_b}, K_y = "
+                "{K_y}): numerically singular",
+                kind=kind,
+                K_b=K_b.tolist(),
+                K_y=K_y.tolist()
+            )
         )  # fmt: skip
     pc, pd = closed_loop_poles(models, K_b, K_y)
     margins = loop_margins(models, K_b, K_y, "continuous" if method == "continuous" else "discrete")
@@ -337,7 +340,11 @@ def _lqr_block(
         # The Riccati equation has no stabilising solution: typically a state weight of
         # zero on an unstable or integrating mode (Q not detectable).
         raise GeerosInputError(
-            f"LQR of the {name} loop has no solution with these weights: {exc}"
+            _t(
+                "LQR of the {name} loop has no solution with these weights: {exc}",
+                name=name,
+                exc=exc,
+            )
         ) from None
     return np.asarray(K, float).reshape(-1)
 
@@ -357,9 +364,12 @@ def _place_block(A: np.ndarray, B: np.ndarray, poles: np.ndarray, name: str) -> 
                 K = ct.place(A, B, poles)
     except (ValueError, np.linalg.LinAlgError, ct.ControlArgument) as exc:
         raise GeerosInputError(
-            tr(f"pole placement of the {name} loop failed for poles {fmt_poles(poles)}: {exc}",
-               f"le placement de pôles de la boucle ({name}) a échoué pour {fmt_poles(poles)} "
-               f": {exc}")
+            _t(
+                "pole placement of the {name} loop failed for poles {poles}: {exc}",
+                name=name,
+                poles=fmt_poles(poles),
+                exc=exc
+            )
         ) from None  # fmt: skip
     K = np.real(np.asarray(K, complex)).reshape(-1)
     # Floating point places far-away poles only approximately: check what the gains give.
@@ -367,13 +377,14 @@ def _place_block(A: np.ndarray, B: np.ndarray, poles: np.ndarray, name: str) -> 
     if got is None or not _same_poles(got, poles):
         shown = "?" if got is None else fmt_poles(np.sort_complex(got))
         raise GeerosInputError(
-            tr(f"pole placement of the {name} loop is numerically unreliable: asked for "
-               f"{fmt_poles(poles)}, the gains give {shown} (poles this far from the plant's "
-               "cannot be placed in floating point; choose slower ones)",
-               f"le placement de pôles de la boucle ({name}) n'est pas fiable numériquement : "
-               f"demandés {fmt_poles(poles)}, les gains donnent {shown} (des pôles si loin de "
-               "ceux du système ne se placent pas en virgule flottante ; choisissez-les plus "
-               "lents)")
+            _t(
+                "pole placement of the {name} loop is numerically unreliable: asked for {poles}, "
+                "the gains give {shown} (poles this far from the plant's cannot be placed in "
+                "floating point; choose slower ones)",
+                name=name,
+                poles=fmt_poles(poles),
+                shown=shown
+            )
         )  # fmt: skip
     return K
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from geeros import validation as check
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 if TYPE_CHECKING:
     from geeros.control.blocks import AugmentedModels
@@ -123,10 +123,10 @@ def check_finite_model(models: AugmentedModels) -> None:
             models.Ad_y, models.Bd_y)  # fmt: skip
     if not all(np.all(np.isfinite(m)) for m in mats):
         raise GeerosInputError(
-            tr("the linear model is not finite with these parameters (a singular "
-               "combination: check the masses, inertias and R_m)",
-               "le modèle linéaire n'est pas fini avec ces paramètres (combinaison "
-               "singulière : vérifiez masses, inerties et R_m)")
+            _t(
+                "the linear model is not finite with these parameters (a singular combination: "
+                "check the masses, inertias and R_m)"
+            )
         )  # fmt: skip
 
 
@@ -166,11 +166,12 @@ def check_controllable(models: AugmentedModels, method: str) -> None:
             or np.linalg.matrix_rank(C / norms, tol=1e-9) < A.shape[0]
         ):
             raise GeerosInputError(
-                tr(f"the {name} loop is not controllable with these parameters "
-                   "(check K_t, K_b and R_m: the voltage must reach the wheels)",
-                   f"la boucle {_LOOP_FR[name]} n'est "
-                   "pas commandable avec ces paramètres (vérifiez K_t, K_b et R_m : la "
-                   "tension doit atteindre les roues)")
+                _t(
+                    "the {name} loop is not controllable with these parameters (check K_t, K_b "
+                    "and R_m: the voltage must reach the wheels)",
+                    name=name,
+                    _LOOP_FR=_LOOP_FR[name]
+                )
             )  # fmt: skip
 
 
@@ -178,11 +179,12 @@ def _as_complex_list(poles: Sequence[complex], what: str) -> np.ndarray:
     try:
         arr = np.asarray(list(poles), dtype=complex).reshape(-1)
     except (TypeError, ValueError):
-        raise GeerosInputError(f"{what} poles must be numbers, got {poles!r}") from None
+        raise GeerosInputError(
+            _t("{what} poles must be numbers, got {poles!r}", what=what, poles=poles)
+        ) from None
     if not np.all(np.isfinite(arr)):
         raise GeerosInputError(
-            tr(f"{what} poles must be finite, got {arr.tolist()}",
-               f"les pôles ({what}) doivent être finis, reçu {arr.tolist()}")
+            _t("{what} poles must be finite, got {arr}", what=what, arr=arr.tolist())
         )  # fmt: skip
     return arr
 
@@ -213,25 +215,42 @@ def check_poles(poles: Sequence[complex], n: int, what: str, domain: str) -> np.
     """
     arr = _as_complex_list(poles, what)
     if arr.size != n:
-        raise GeerosInputError(f"the {what} loop needs {n} poles, got {arr.size}")
+        raise GeerosInputError(
+            _t("the {what} loop needs {n} poles, got {size}", what=what, n=n, size=arr.size)
+        )
     # A real gain can only give complex poles in conjugate pairs.
     if not np.allclose(np.sort_complex(arr), np.sort_complex(arr.conj()), rtol=0, atol=1e-9):
         raise GeerosInputError(
-            f"{what} poles: complex poles must come in conjugate pairs, got {fmt_poles(arr)}"
+            _t(
+                "{what} poles: complex poles must come in conjugate pairs, got {arr}",
+                what=what,
+                arr=fmt_poles(arr),
+            )
         )
     if domain == "continuous" and np.any(np.abs(arr) > MAX_POLE_RAD_S):
         raise GeerosInputError(
-            tr(f"{what} poles must have |s| <= {MAX_POLE_RAD_S:g} rad/s, got {fmt_poles(arr)}",
-               f"les pôles ({what}) doivent vérifier |s| <= {MAX_POLE_RAD_S:g} rad/s, reçu "
-               f"{fmt_poles(arr)}")
+            _t(
+                "{what} poles must have |s| <= {MAX_POLE_RAD_S:g} rad/s, got {arr}",
+                what=what,
+                MAX_POLE_RAD_S=MAX_POLE_RAD_S,
+                arr=fmt_poles(arr)
+            )
         )  # fmt: skip
     if domain == "continuous" and np.any(arr.real >= 0):
         raise GeerosInputError(
-            f"{what} poles must have a negative real part (s domain), got {fmt_poles(arr)}"
+            _t(
+                "{what} poles must have a negative real part (s domain), got {arr}",
+                what=what,
+                arr=fmt_poles(arr),
+            )
         )
     if domain == "discrete" and np.any(np.abs(arr) >= 1):
         raise GeerosInputError(
-            f"{what} poles must lie inside the unit circle (z domain), got {fmt_poles(arr)}"
+            _t(
+                "{what} poles must lie inside the unit circle (z domain), got {arr}",
+                what=what,
+                arr=fmt_poles(arr),
+            )
         )
     return arr
 
@@ -265,17 +284,24 @@ def weights(Q: Any, R: Any) -> tuple[np.ndarray, np.ndarray]:
     Rm = _weight_matrix(R, r_default, DESIGN_INPUTS, "R")
     if np.any(Qm[:4, 4:] != 0.0):
         raise GeerosInputError(
-            "Q must not couple the balance states (theta, v_m, omega, eta_v) "
-            "and the yaw states (xi, eta_xi): the two loops are designed apart"
+            _t(
+                "Q must not couple the balance states (theta, v_m, omega, eta_v) and the yaw "
+                "states (xi, eta_xi): the two loops are designed apart"
+            )
         )
     if Rm[0, 1] != 0.0:
-        raise GeerosInputError("R must be diagonal: V_x and V_psi are designed apart")
+        raise GeerosInputError(_t("R must be diagonal: V_x and V_psi are designed apart"))
     if np.min(np.linalg.eigvalsh(Qm)) < -1e-12 * max(1.0, float(np.max(np.abs(Qm)))):
         raise GeerosInputError(
-            f"Q must be positive semidefinite, got eigenvalues {np.linalg.eigvalsh(Qm).tolist()}"
+            _t(
+                "Q must be positive semidefinite, got eigenvalues {Qm}",
+                Qm=np.linalg.eigvalsh(Qm).tolist(),
+            )
         )
     if np.min(np.diag(Rm)) <= 0.0:
-        raise GeerosInputError(f"R must be positive definite, got diagonal {np.diag(Rm).tolist()}")
+        raise GeerosInputError(
+            _t("R must be positive definite, got diagonal {Rm}", Rm=np.diag(Rm).tolist())
+        )
     return Qm, Rm
 
 
@@ -289,24 +315,38 @@ def _weight_matrix(
         diag = default.copy()
         for key, w in value.items():
             if key not in names:
-                raise GeerosInputError(f"{what}: unknown name {key!r}; names: {', '.join(names)}")
+                raise GeerosInputError(
+                    _t(
+                        "{what}: unknown name {key!r}; names: {names}",
+                        what=what,
+                        key=key,
+                        names=", ".join(names),
+                    )
+                )
             diag[names.index(key)] = _number(w, f"{what}[{key}]")
         return np.diag(diag)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise GeerosInputError(f"{what} must be numbers, got {value!r}") from None
+        raise GeerosInputError(
+            _t("{what} must be numbers, got {value!r}", what=what, value=value)
+        ) from None
     if arr.shape == (n,):
         arr = np.diag(arr)
     if arr.shape != (n, n):
         raise GeerosInputError(
-            f"{what} must have shape ({n},) or ({n}, {n}) over {', '.join(names)}, "
-            f"got shape {arr.shape}"
+            _t(
+                "{what} must have shape ({n},) or ({n}, {n}) over {names}, got shape {shape}",
+                what=what,
+                n=n,
+                names=", ".join(names),
+                shape=arr.shape,
+            )
         )
     if not np.all(np.isfinite(arr)):
-        raise GeerosInputError(f"{what} must be finite")
+        raise GeerosInputError(_t("{what} must be finite", what=what))
     if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.max(np.abs(arr))))):
-        raise GeerosInputError(f"{what} must be symmetric")
+        raise GeerosInputError(_t("{what} must be symmetric", what=what))
     return arr
 
 

@@ -23,6 +23,7 @@ import scipy.linalg
 
 from geeros import robot
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 
 
 class Estimator(Protocol):
@@ -104,7 +105,7 @@ class ComplementaryFilter:
 
     def __init__(self, tau: float = robot.FILTER_TAU_S) -> None:
         if not (np.isfinite(tau) and tau > 0):
-            raise GeerosInputError(f"estimator tau = {tau!r} must be > 0 s")
+            raise GeerosInputError(_t("estimator tau = {tau!r} must be > 0 s", tau=tau))
         self.tau = float(tau)
         self.theta = np.zeros(0)
 
@@ -257,7 +258,13 @@ class KalmanFilter:
             if isinstance(value, bool) or not (
                 isinstance(value, int | float | np.floating) and 1e-6 <= value <= 1e6
             ):
-                raise GeerosInputError(f"estimator {name} = {value!r} must be in [1e-06, 1e+06]")
+                raise GeerosInputError(
+                    _t(
+                        "estimator {name} = {value!r} must be in [1e-06, 1e+06]",
+                        name=name,
+                        value=value,
+                    )
+                )
         plist = [params] if isinstance(params, ParameterSet) else list(params)
         keys = [tuple(p.as_array()) for p in plist]
         unique = list(dict.fromkeys(keys))
@@ -301,7 +308,9 @@ class KalmanFilter:
         if n != self.A.shape[0] and self.A.shape[0] == 1:
             self.A, self.B, self.K = (np.repeat(m, n, axis=0) for m in (self.A, self.B, self.K))
         if n != self.A.shape[0]:
-            raise GeerosInputError(f"Kalman filter designed for {self.A.shape[0]} robots, not {n}")
+            raise GeerosInputError(
+                _t("Kalman filter designed for {shape} robots, not {n}", shape=self.A.shape[0], n=n)
+            )
         self.z = np.zeros((n, 3))
         self.z[:, 0] = theta0
 
@@ -352,8 +361,12 @@ def _known_options(name: str, options: dict[str, Any], known: tuple[str, ...]) -
     # A misspelt option is a user mistake (GeerosInputError), not a TypeError.
     unknown = sorted(set(options) - set(known))
     if unknown:
-        raise GeerosInputError(f"unknown option(s) {', '.join(unknown)} for the {name} "
-                               f"estimator; known: {', '.join(known)}")  # fmt: skip
+        raise GeerosInputError(_t(
+            "unknown option(s) {unknown} for the {name} estimator; known: {known}",
+            unknown=', '.join(unknown),
+            name=name,
+            known=', '.join(known)
+        ))  # fmt: skip
 
 
 ESTIMATORS = ("complementary", "kalman")
@@ -390,4 +403,10 @@ def make_estimator(name: str, params: Any, dt: float, **options: Any) -> Estimat
     if name == "kalman":
         _known_options(name, options, tuple(inspect.signature(KalmanFilter).parameters)[2:])
         return KalmanFilter(params, dt, **options)
-    raise GeerosInputError(f"unknown estimator {name!r}; use one of {', '.join(ESTIMATORS)}")
+    raise GeerosInputError(
+        _t(
+            "unknown estimator {name!r}; use one of {ESTIMATORS}",
+            name=name,
+            ESTIMATORS=", ".join(ESTIMATORS),
+        )
+    )

@@ -39,6 +39,7 @@ from geeros import validation as check
 from geeros.control.base import Controller, Measurements, References
 from geeros.control.controllers import STOCK_GAINS
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 from geeros.robot import (  # the robot's thresholds, re-exported here
     FALL_THRESHOLD_G,
@@ -137,7 +138,11 @@ class ControlProgram:
                  start: str = "immediate") -> None:  # fmt: skip
         if start not in START_MODES:
             raise GeerosInputError(
-                f"unknown start mode {start!r}; use one of {', '.join(START_MODES)}"
+                _t(
+                    "unknown start mode {start!r}; use one of {START_MODES}",
+                    start=start,
+                    START_MODES=", ".join(START_MODES),
+                )
             )
         self.controller = controller
         self.estimator = estimator
@@ -166,14 +171,12 @@ class ControlProgram:
         sel = np.ones(self.n, bool) if mask is None else np.asarray(mask, bool)
         stopped = sel & ~self.running
         if not stopped.any():
-            from geeros.i18n import tr
+            from geeros.i18n import _t
 
             raise GeerosInputError(
-                tr(
-                    "start refused: control is already running (the program starts only "
-                    "while stopped: after power-on or a fall)",
-                    "démarrage refusé : l'asservissement tourne déjà (le programme ne "
-                    "démarre qu'à l'arrêt : à la mise sous tension ou après une chute)",
+                _t(
+                    "start refused: control is already running (the program starts only while "
+                    "stopped: after power-on or a fall)"
                 )
             )
         self._pending = self._pending | stopped
@@ -199,7 +202,9 @@ class ControlProgram:
         """The remote multipliers ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2`` (if the law has them)."""
         setter = getattr(self.controller, "set_gain_multipliers", None)
         if setter is None:
-            raise GeerosInputError(f"controller {self.controller.name!r} has no gain multipliers")
+            raise GeerosInputError(
+                _t("controller {name!r} has no gain multipliers", name=self.controller.name)
+            )
         setter(**values)
 
     def note_applied(self, V_applied: np.ndarray) -> None:
@@ -368,7 +373,7 @@ def stock_closed_loop(params: ParameterSet, gains: dict[str, float] | None = Non
                      states=[*_BLOCK, "I_v", "I_xi"], inputs=["vxref", "xiref"],
                      outputs=[*_BLOCK, "I_v", "I_xi", "V_x", "V_psi"], name="stock_cl")  # fmt: skip
     if not dt > 0:
-        raise GeerosInputError(f"dt = {dt!r} must be > 0 s")
+        raise GeerosInputError(_t("dt = {dt!r} must be > 0 s", dt=dt))
     d = ct.c2d(ct.ss(A, B, np.eye(4), np.zeros((4, 2))), dt, method="zoh")
     Ad, Bd = np.asarray(d.A), np.asarray(d.B)
     # thetaest_k = a_om omega_k + a_th theta_k + a_prev thetaest_{k-1} (Geeros.py, dt2 = dt)

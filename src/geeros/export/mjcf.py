@@ -87,7 +87,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from geeros.errors import GeerosInputError, ParameterError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.model.numeric import IX
 from geeros.params import ParameterSet
 
@@ -164,7 +164,7 @@ class MjcfModel:
         """
         x = np.asarray(x, dtype=float)
         if x.ndim == 0 or x.shape[-1] != 8:
-            raise GeerosInputError(f"a state has 8 values, got shape {x.shape}")
+            raise GeerosInputError(_t("a state has 8 values, got shape {shape}", shape=x.shape))
         p = self.params
         x_m, y_m, psi, theta_m, theta, v_m, omega, xi = (x[..., k] for k in range(8))
         c, s = np.cos(theta), np.sin(theta)
@@ -246,19 +246,18 @@ class MjcfModel:
             import mujoco
         except ModuleNotFoundError:
             raise GeerosInputError(
-                tr(
-                    "running the MJCF model needs MuJoCo: pip install mujoco",
-                    "exécuter le modèle MJCF nécessite MuJoCo : pip install mujoco",
-                )
+                _t("running the MJCF model needs MuJoCo: pip install mujoco")
             ) from None
         if not (math.isfinite(duration) and duration > 0):
-            raise GeerosInputError(f"duration must be a positive number of seconds: {duration!r}")
+            raise GeerosInputError(
+                _t("duration must be a positive number of seconds: {duration!r}", duration=duration)
+            )
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (8,) or not np.all(np.isfinite(x0)):
-            raise GeerosInputError(f"x0 must be one state of 8 finite values, got {x0!r}")
+            raise GeerosInputError(_t("x0 must be one state of 8 finite values, got {x0!r}", x0=x0))
         volts = np.asarray(u, dtype=float)
         if volts.shape != (2,) or not np.all(np.isfinite(volts)):
-            raise GeerosInputError(f"u must be two finite voltages [V_RD, V_RG], got {u!r}")
+            raise GeerosInputError(_t("u must be two finite voltages [V_RD, V_RG], got {u!r}", u=u))
         model = mujoco.MjModel.from_xml_string(self.xml)
         data = mujoco.MjData(model)
         data.qpos[:], data.qvel[:] = self.to_mujoco(x0)
@@ -336,13 +335,19 @@ def rigid_inertias(params: ParameterSet) -> tuple[tuple[float, float, float], fl
             hint_en += ". The seed's J_roll = J_psi (eq. 56) is not a rigid body's"
             hint_fr += ". Le J_roll = J_psi du document (éq. 56) n'est pas celui d'un corps rigide"
     raise ParameterError(
-        tr(
-            f"MuJoCo simulates rigid bodies only, and the body's inertia ({given_en}) is not"
-            f" one: {names[k]} = {body[k]:g} must be positive and at most {names[i]} +"
-            f" {names[j]} = {body[i] + body[j]:g}{hint_en}",
-            f"MuJoCo ne simule que des corps rigides, et l'inertie du corps ({given_fr}) n'en"
-            f" est pas une : {names[k]} = {body[k]:g} doit être positif et au plus {names[i]} +"
-            f" {names[j]} = {body[i] + body[j]:g}{hint_fr}",
+        _t(
+            "MuJoCo simulates rigid bodies only, and the body's inertia ({given_en}) is not one: "
+            "{names} = {body:g} must be positive and at most {names2} + {names3} = "
+            "{value:g}{hint_en}",
+            given_en=given_en,
+            names=names[k],
+            body=body[k],
+            names2=names[i],
+            names3=names[j],
+            value=body[i] + body[j],
+            hint_en=hint_en,
+            given_fr=given_fr,
+            hint_fr=hint_fr,
         )
     )
 
@@ -373,9 +378,11 @@ def export_mjcf(params: ParameterSet, *, timestep: float = 1e-4) -> MjcfModel:
     ok = isinstance(timestep, int | float) and not isinstance(timestep, bool)
     if not (ok and math.isfinite(timestep) and lo <= timestep <= hi):
         raise GeerosInputError(
-            tr(
-                f"MuJoCo time step {timestep!r} s is outside [{lo:g}, {hi:g}] s",
-                f"le pas de temps MuJoCo {timestep!r} s est hors de [{lo:g}, {hi:g}] s",
+            _t(
+                "MuJoCo time step {timestep!r} s is outside [{lo:g}, {hi:g}] s",
+                timestep=timestep,
+                lo=lo,
+                hi=hi,
             )
         )
     p = params

@@ -23,7 +23,7 @@ import numpy as np
 from geeros.errors import GeerosInputError
 from geeros.gym.tasks import SCALES, Task
 from geeros.gym.vector import GeerosVectorEnv
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 
 @dataclass
@@ -141,19 +141,20 @@ def search(task: Task | str = "balance", iterations: int = 30, directions: int =
                        ("episode_steps", episode_steps)):  # fmt: skip
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise GeerosInputError(
-                tr(f"{key} = {value!r} must be a positive integer",
-                   f"{key} = {value!r} doit être un entier positif")
+                _t("{key} = {value!r} must be a positive integer", key=key, value=value)
             )  # fmt: skip
     if top > directions:
         raise GeerosInputError(
-            tr(f"top = {top} must not exceed directions = {directions}",
-               f"top = {top} ne doit pas dépasser directions = {directions}")
+            _t(
+                "top = {top} must not exceed directions = {directions}",
+                top=top,
+                directions=directions
+            )
         )  # fmt: skip
     for key, fvalue in (("alpha", alpha), ("nu", nu)):
         if not (math.isfinite(fvalue) and fvalue > 0):
             raise GeerosInputError(
-                tr(f"{key} = {fvalue!r} must be a positive number",
-                   f"{key} = {fvalue!r} doit être un nombre positif")
+                _t("{key} = {fvalue!r} must be a positive number", key=key, fvalue=fvalue)
             )  # fmt: skip
     env = GeerosVectorEnv(2 * directions, task, max_episode_steps=episode_steps, **env_options)
     scale = np.array([SCALES[name] for name in env.task.observation_names])

@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from geeros.gym.tasks import STATE, Task, as_task, check_action
+from geeros.i18n import _t
 from geeros.params import ParameterSet, preset
 from geeros.sim.actuators import ActuatorConfig
 from geeros.sim.engine import SimConfig, Simulation
@@ -70,12 +71,13 @@ class GeerosEnv(gym.Env[np.ndarray, np.ndarray]):
                  actuators: ActuatorConfig | None = None,
                  observe_state: bool = False) -> None:  # fmt: skip
         from geeros.errors import GeerosInputError
-        from geeros.i18n import tr
 
         if render_mode not in (None, "rgb_array"):
             raise GeerosInputError(
-                tr(f"render_mode = {render_mode!r}: use None or 'rgb_array'",
-                   f"render_mode = {render_mode!r} : utiliser None ou 'rgb_array'")
+                _t(
+                    "render_mode = {render_mode!r}: use None or 'rgb_array'",
+                    render_mode=render_mode
+                )
             )  # fmt: skip
         self.task = as_task(task, observe_state)
         self.render_mode = render_mode
@@ -132,9 +134,9 @@ class GeerosEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.sim is None:
             from gymnasium.error import ResetNeeded
 
-            from geeros.i18n import tr
+            from geeros.i18n import _t
 
-            raise ResetNeeded(tr("call reset() before step()", "appeler reset() avant step()"))
+            raise ResetNeeded(_t("call reset() before step()"))
         u = check_action(action, (2,))
         rec = self.sim.step(u=u)
         self._tick = self.sim.sense()

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 #: What the robot's program measures, in observation order (names of the engine's record).
 MEASURED = ("omega_RD", "omega_RG", "thetames", "gyro", "theta_est")
@@ -67,8 +67,7 @@ class Task:
     def __post_init__(self) -> None:
         if self.name not in ("balance", "track"):
             raise GeerosInputError(
-                tr(f"unknown task {self.name!r}; use 'balance' or 'track'",
-                   f"tâche inconnue {self.name!r} ; utiliser 'balance' ou 'track'")
+                _t("unknown task {name!r}; use 'balance' or 'track'", name=self.name)
             )  # fmt: skip
         for key, hi in (("tilt_deg", 80.0), ("max_tilt_deg", 89.0), ("max_speed", 2.0),
                         ("max_yaw_rate", 10.0)):  # fmt: skip
@@ -79,15 +78,20 @@ class Task:
                 or not (math.isfinite(value) and 0 <= value <= hi)
             ):
                 raise GeerosInputError(
-                    tr(f"{key} = {value!r} must be a number in [0, {hi}]",
-                       f"{key} = {value!r} doit être un nombre dans [0, {hi}]")
+                    _t(
+                        "{key} = {value!r} must be a number in [0, {hi}]",
+                        key=key,
+                        value=value,
+                        hi=hi
+                    )
                 )  # fmt: skip
         if self.tilt_deg >= self.max_tilt_deg:
             raise GeerosInputError(
-                tr(f"tilt_deg = {self.tilt_deg} must be below max_tilt_deg = "
-                   f"{self.max_tilt_deg}",
-                   f"tilt_deg = {self.tilt_deg} doit être inférieur à max_tilt_deg = "
-                   f"{self.max_tilt_deg}")
+                _t(
+                    "tilt_deg = {tilt_deg} must be below max_tilt_deg = {max_tilt_deg}",
+                    tilt_deg=self.tilt_deg,
+                    max_tilt_deg=self.max_tilt_deg
+                )
             )  # fmt: skip
 
     @property
@@ -130,8 +134,11 @@ class Task:
         unknown = sorted(set(opts) - allowed)
         if unknown:
             raise GeerosInputError(
-                tr(f"unknown reset option(s) {unknown}; allowed: {sorted(allowed)}",
-                   f"option(s) de reset inconnue(s) {unknown} ; permises : {sorted(allowed)}")
+                _t(
+                    "unknown reset option(s) {unknown}; allowed: {allowed}",
+                    unknown=unknown,
+                    allowed=sorted(allowed)
+                )
             )  # fmt: skip
         tilt_max = math.radians(self.tilt_deg)
         x0 = np.zeros((n, len(STATE)))
@@ -146,8 +153,11 @@ class Task:
                 value = _finite(opts[key], key)
                 if limit is not None and abs(value) >= limit:
                     raise GeerosInputError(
-                        tr(f"tilt = {value} rad is beyond max_tilt_deg = {self.max_tilt_deg}",
-                           f"tilt = {value} rad dépasse max_tilt_deg = {self.max_tilt_deg}")
+                        _t(
+                            "tilt = {value} rad is beyond max_tilt_deg = {max_tilt_deg}",
+                            value=value,
+                            max_tilt_deg=self.max_tilt_deg
+                        )
                     )  # fmt: skip
                 arr[:, col] = value
         return x0, cmd
@@ -227,8 +237,7 @@ def _finite(value: Any, key: str) -> float:
         out = math.nan
     if not math.isfinite(out):
         raise GeerosInputError(
-            tr(f"reset option {key} = {value!r} must be a finite number",
-               f"l'option de reset {key} = {value!r} doit être un nombre fini")
+            _t("reset option {key} = {value!r} must be a finite number", key=key, value=value)
         )  # fmt: skip
     return out
 
@@ -247,17 +256,18 @@ def check_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:
         arr = np.array(action, dtype=np.float64)
     except (TypeError, ValueError):
         raise ActionError(
-            tr(f"the action must be voltages [V_RD, V_RG] in V, got {action!r}",
-               f"l'action doit être des tensions [V_RD, V_RG] en V, reçu {action!r}")
+            _t("the action must be voltages [V_RD, V_RG] in V, got {action!r}", action=action)
         ) from None  # fmt: skip
     if arr.shape != shape:
         raise ActionError(
-            tr(f"the action must have shape {shape} (V_RD, V_RG in V), got {arr.shape}",
-               f"l'action doit être de forme {shape} (V_RD, V_RG en V), reçu {arr.shape}")
+            _t(
+                "the action must have shape {shape} (V_RD, V_RG in V), got {shape2}",
+                shape=shape,
+                shape2=arr.shape
+            )
         )  # fmt: skip
     if not np.isfinite(arr).all():
         raise ActionError(
-            tr(f"the action must be finite voltages, got {arr.tolist()}",
-               f"l'action doit être des tensions finies, reçu {arr.tolist()}")
+            _t("the action must be finite voltages, got {arr}", arr=arr.tolist())
         )  # fmt: skip
     return arr

@@ -14,7 +14,7 @@ from gymnasium.vector.utils import batch_space
 from geeros.errors import GeerosInputError
 from geeros.gym.envs import make_config
 from geeros.gym.tasks import STATE, Task, as_task, check_action
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 from geeros.sim.actuators import ActuatorConfig
 from geeros.sim.engine import Simulation
@@ -59,8 +59,7 @@ class GeerosVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         for key, value in (("num_envs", num_envs), ("max_episode_steps", max_episode_steps)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise GeerosInputError(
-                    tr(f"{key} = {value!r} must be a positive integer",
-                       f"{key} = {value!r} doit être un entier positif")
+                    _t("{key} = {value!r} must be a positive integer", key=key, value=value)
                 )  # fmt: skip
         self.num_envs = num_envs
         self.task = as_task(task, observe_state)
@@ -118,7 +117,7 @@ class GeerosVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if self.sim is None:
             from gymnasium.error import ResetNeeded
 
-            raise ResetNeeded(tr("call reset() before step()", "appeler reset() avant step()"))
+            raise ResetNeeded(_t("call reset() before step()"))
         u = check_action(actions, (self.num_envs, 2))
         again = self._autoreset.copy()
         u[again] = 0.0

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.identify.logs import Log, LogError
 from geeros.params import PARAMETER_NAMES, ParameterSet
 from geeros.sim.stand import STAND_V_LIMIT, StandProgram, signal_generator, simulate_stand
@@ -124,12 +124,14 @@ def _too_short(log: Log, kind: str) -> None:
     need = MIN_DURATION[kind]
     if log.duration < need or log.t.size < 10:
         raise LogError(
-            tr(
-                f"{log.path}: too short to identify anything: {log.t.size} rows over "
-                f"{log.duration:.2f} s (at least {need:g} s and 10 rows for a {kind} experiment)",
-                f"{log.path} : trop court pour identifier quoi que ce soit : {log.t.size} lignes "
-                f"sur {log.duration:.2f} s (au moins {need:g} s et 10 lignes pour une "
-                f"expérience {kind})",
+            _t(
+                "{path}: too short to identify anything: {size} rows over {duration:.2f} s (at "
+                "least {need:g} s and 10 rows for a {kind} experiment)",
+                path=log.path,
+                size=log.t.size,
+                duration=log.duration,
+                need=need,
+                kind=kind,
             )
         )
 
@@ -162,17 +164,17 @@ class StandExperiment:
         log = self.log
         if log.program not in ("tension", "vitesse"):
             raise LogError(
-                tr(
-                    f"{log.path}: a stand experiment needs a CommandeEnTension2 or "
-                    f"AsservissementVitesse2 log, not {log.program}",
-                    f"{log.path} : une expérience sur cale demande un journal de "
-                    f"CommandeEnTension2 ou AsservissementVitesse2, pas {log.program}",
+                _t(
+                    "{path}: a stand experiment needs a CommandeEnTension2 or "
+                    "AsservissementVitesse2 log, not {program}",
+                    path=log.path,
+                    program=log.program,
                 )
             )
         voltage = ("u_set",) if log.program == "tension" else ("V_RD_cmd", "V_RG_cmd")
         log.require(
             ("omega_RD", "omega_RG", "V_batt", *voltage),
-            tr("a stand experiment", "une expérience sur cale"),
+            _t("a stand experiment"),
         )
         _too_short(log, "stand")
         self.program = StandProgram(quantise=False)
@@ -183,12 +185,11 @@ class StandExperiment:
             )
             if not moving:
                 raise LogError(
-                    tr(
-                        f"{log.path}: no wheel moves (|omegaDroit|, |omegaGauche| "
-                        f"stay below {3 * res:.2f} rad/s): nothing to identify",
-                        f"{log.path} : aucune roue ne tourne (|omegaDroit|, "
-                        f"|omegaGauche| restent sous {3 * res:.2f} rad/s) : rien à "
-                        "identifier",
+                    _t(
+                        "{path}: no wheel moves (|omegaDroit|, |omegaGauche| stay below "
+                        "{value:.2f} rad/s): nothing to identify",
+                        path=log.path,
+                        value=3 * res,
                     )
                 )
             self.wheels = moving
@@ -211,14 +212,13 @@ class StandExperiment:
         ]
         if all(np.all(np.abs(u) >= limit) for u in driven):
             raise LogError(
-                tr(
-                    f"{log.path}: column {log.column_of(column)} is saturated "
-                    f"throughout (|u| >= {STAND_V_LIMIT:g} V, the program's clip): "
-                    "the response does not depend on the motor; use smaller steps",
-                    f"{log.path} : colonne {log.column_of(column)} saturée tout du "
-                    f"long (|u| >= {STAND_V_LIMIT:g} V, l'écrêtage du programme) : "
-                    "la réponse ne dépend pas du moteur ; prenez des échelons "
-                    "plus petits",
+                _t(
+                    "{path}: column {column} is saturated throughout (|u| >= {STAND_V_LIMIT:g} "
+                    "V, the program's clip): the response does not depend on the motor; use "
+                    "smaller steps",
+                    path=log.path,
+                    column=log.column_of(column),
+                    STAND_V_LIMIT=STAND_V_LIMIT,
                 )
             )
         self.u = np.stack([u[near] for u in u_rows], axis=1)
@@ -307,27 +307,26 @@ class BalanceExperiment:
         log = self.log
         if log.program != "geeros":
             raise LogError(
-                tr(
-                    f"{log.path}: a balancing experiment needs a Geeros.py log, not "
-                    f"{log.program} (no simulated set-up for it yet)",
-                    f"{log.path} : une expérience d'équilibre demande un journal de "
-                    f"Geeros.py, pas {log.program} (pas encore de montage simulé)",
+                _t(
+                    "{path}: a balancing experiment needs a Geeros.py log, not {program} (no "
+                    "simulated set-up for it yet)",
+                    path=log.path,
+                    program=log.program,
                 )
             )
         need = ("vxref", "xiref", "thetames", "gyro", "omega_RD", "omega_RG")
-        log.require(need, tr("a balancing experiment", "une expérience d'équilibre"))
+        log.require(need, _t("a balancing experiment"))
         _too_short(log, "balance")
         fallen = np.flatnonzero(np.abs(log.signal("thetames")) >= 1.0)
         if fallen.size:
             i = int(fallen[0])
             raise LogError(
-                tr(
-                    f"{log.path}: row {log.lines[i]}, column "
-                    f"{log.column_of('thetames')}: the robot is down (|thetames| >= "
-                    "1 g); keep only rows where it balances",
-                    f"{log.path} : ligne {log.lines[i]}, colonne "
-                    f"{log.column_of('thetames')} : le robot est tombé (|thetames| >= "
-                    "1 g) ; ne gardez que les lignes où il tient en équilibre",
+                _t(
+                    "{path}: row {lines}, column {log}: the robot is down (|thetames| >= 1 g); "
+                    "keep only rows where it balances",
+                    path=log.path,
+                    lines=log.lines[i],
+                    log=log.column_of("thetames"),
                 )
             )
         sigs = ["thetames", "gyro", "omega_RD", "omega_RG"]
@@ -335,11 +334,12 @@ class BalanceExperiment:
         if cmds:
             if all(np.all(np.abs(log.signal(c)) >= 0.999 * self.v_batt) for c in cmds):
                 raise LogError(
-                    tr(
-                        f"{log.path}: column {log.column_of(cmds[0])} is saturated "
-                        f"throughout (|command| >= the battery, {self.v_batt:g} V)",
-                        f"{log.path} : colonne {log.column_of(cmds[0])} saturée tout "
-                        f"du long (|commande| >= la batterie, {self.v_batt:g} V)",
+                    _t(
+                        "{path}: column {cmds} is saturated throughout (|command| >= the "
+                        "battery, {v_batt:g} V)",
+                        path=log.path,
+                        cmds=log.column_of(cmds[0]),
+                        v_batt=self.v_batt,
                     )
                 )
             sigs += cmds
@@ -504,9 +504,4 @@ def make_experiment(log: Log, kind: str | None = None, **options: Any) -> Any:
     if kind in ("balance", "yaw"):
         allowed = {k: v for k, v in options.items() if k in ("multipliers", "v_batt", "pre_roll")}
         return BalanceExperiment(log, kind=kind, **allowed)
-    raise LogError(
-        tr(
-            f"unknown experiment {kind!r}; use stand, balance or yaw",
-            f"expérience inconnue {kind!r} ; choisir stand, balance ou yaw",
-        )
-    )
+    raise LogError(_t("unknown experiment {kind!r}; use stand, balance or yaw", kind=kind))

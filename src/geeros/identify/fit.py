@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import language, tr
+from geeros.i18n import _t, language, tr
 from geeros.identify.experiments import SENSOR_PARAMETERS, choose_lag
 from geeros.params import PARAMETER_SPECS, ParameterSet
 
@@ -412,10 +412,7 @@ def _unknowns(
     for n in names:
         if n not in known:
             raise GeerosInputError(
-                tr(
-                    f"--fit: unknown parameter {n!r}; fittable: {', '.join(known)}",
-                    f"--fit : paramètre inconnu {n!r} ; possibles : {', '.join(known)}",
-                )
+                _t("--fit: unknown parameter {n!r}; fittable: {known}", n=n, known=", ".join(known))
             )
         if n in SENSOR_PARAMETERS:
             out.append(Unknown(n, float(sensors0.get(n, 0.0)), log=False))
@@ -423,23 +420,18 @@ def _unknowns(
         start = base.K_t if n == "K" else float(getattr(base, n))
         if not start > 0:
             raise GeerosInputError(
-                tr(
-                    f"--fit {n}: its starting value is {start:g}; give a "
-                    f"positive one with --set {n}=...",
-                    f"--fit {n} : sa valeur de départ est {start:g} ; donnez-en "
-                    f"une positive avec --set {n}=...",
+                _t(
+                    "--fit {n}: its starting value is {start:g}; give a positive one with --set "
+                    "{n}=...",
+                    n=n,
+                    start=start,
                 )
             )
         out.append(Unknown(n, start, log=True))
     if len(set(names)) != len(names):
-        raise GeerosInputError(tr("--fit: a parameter is named twice", "--fit : paramètre répété"))
+        raise GeerosInputError(_t("--fit: a parameter is named twice"))
     if "K" in names and ({"K_t", "K_b"} & set(names)):
-        raise GeerosInputError(
-            tr(
-                "--fit: K sets K_t and K_b; name K or them, not both",
-                "--fit : K fixe K_t et K_b ; nommez K ou eux, pas les deux",
-            )
-        )
+        raise GeerosInputError(_t("--fit: K sets K_t and K_b; name K or them, not both"))
     return out
 
 
@@ -505,7 +497,7 @@ def fit(
     from scipy.optimize import least_squares
 
     if not experiments:
-        raise GeerosInputError(tr("no log to fit", "aucun journal à ajuster"))
+        raise GeerosInputError(_t("no log to fit"))
     sensors0 = sensor_guess(experiments)
     experiments = [choose_lag(e, base, sensors0) for e in experiments]
     unknowns = _unknowns(names, base, sensors0)
@@ -524,10 +516,7 @@ def fit(
     m = prob.fun(x0).size
     if m <= p:
         raise GeerosInputError(
-            tr(
-                f"{m} residuals for {p} unknowns: the logs are too short",
-                f"{m} résidus pour {p} inconnues : journaux trop courts",
-            )
+            _t("{m} residuals for {p} unknowns: the logs are too short", m=m, p=p)
         )
 
     def solve(x_start: np.ndarray, nfev: int) -> Any:
@@ -632,14 +621,10 @@ def fit(
                 stats["ok"][u.name] = False
                 for lang in ("en", "fr"):
                     stats["why_i18n"][lang][u.name] = (
-                        tr("its 95 % interval from simulated refits is wider than a factor 2",
-                           "son intervalle à 95 % tiré des réajustements simulés dépasse un "
-                           "facteur 2", lang)
+                        _t("its 95 % interval from simulated refits is wider than a factor 2", lang)
                         if u.log
-                        else tr("its 95 % interval from simulated refits is wider than +-0.1",
-                                "son intervalle à 95 % tiré des réajustements simulés dépasse "
-                                "+-0,1", lang)
-                    ) + ". " + tr("What would reveal it: ", "Pour le révéler : ", lang) + reveal(
+                        else _t("its 95 % interval from simulated refits is wider than +-0.1", lang)
+                    ) + ". " + _t("What would reveal it: ", lang) + reveal(
                         u.name, lang
                     )  # fmt: skip
                 stats["why"] = stats["why_i18n"][language()]
@@ -744,7 +729,7 @@ def _uncertainty(
     def verdict(k: int, u: Unknown, lang: str) -> list[str]:
         """Why ``u`` is not identifiable (empty if it is), in ``lang``."""
         if zero[k] or not any(_depends(e, u.name) for e in experiments):
-            return [tr("no log depends on it", "aucun journal n'en dépend", lang)]
+            return [_t("no log depends on it", lang)]
         if weak[k]:
             partners = ", ".join(
                 names[j] for j in range(p) if j != k and weak[j] and not unknowns[j].timing
@@ -760,24 +745,20 @@ def _uncertainty(
         if u.log and effect[k] < MIN_EFFECT:
             pct = 100 * effect[k]
             return [
-                tr(
-                    f"the logs barely depend on it: a factor 2 changes the residuals by "
-                    f"{pct:.0f} % of their size, so the estimate would follow what the model "
-                    "does not capture",
-                    f"les journaux en dépendent à peine : un facteur 2 change les résidus de "
-                    f"{pct:.0f} % de leur taille, l'estimation suivrait ce que le modèle ne "
-                    "capture pas",
+                _t(
+                    "the logs barely depend on it: a factor 2 changes the residuals by {pct:.0f} "
+                    "% of their size, so the estimate would follow what the model does not "
+                    "capture",
                     lang,
+                    pct=pct,
                 )
             ]
         out = []
         if sd[k] > (WIDE if u.log else 5.0):
             out.append(
-                tr("its 95 % interval is wider than a factor 2",
-                   "son intervalle à 95 % dépasse un facteur 2", lang)
+                _t("its 95 % interval is wider than a factor 2", lang)
                 if u.log
-                else tr("its 95 % interval is wider than +-0.1",
-                        "son intervalle à 95 % dépasse +-0,1", lang)
+                else _t("its 95 % interval is wider than +-0.1", lang)
             )  # fmt: skip
         strong = ", ".join(
             names[j]
@@ -789,8 +770,12 @@ def _uncertainty(
         )
         if strong:
             out.append(
-                tr(f"correlated beyond {CORR_MAX} with {strong}",
-                   f"corrélé au-delà de {CORR_MAX} avec {strong}", lang)
+                _t(
+                    "correlated beyond {CORR_MAX} with {strong}",
+                    lang,
+                    CORR_MAX=CORR_MAX,
+                    strong=strong
+                )
             )  # fmt: skip
         return out
 
@@ -802,7 +787,7 @@ def _uncertainty(
                 why_i18n[lang][u.name] = (
                     "; ".join(reasons)
                     + ". "
-                    + tr("What would reveal it: ", "Pour le révéler : ", lang)
+                    + _t("What would reveal it: ", lang)
                     + reveal(u.name, lang)
                 )
         ok[u.name] = u.name not in why_i18n["en"]

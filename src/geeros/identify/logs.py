@@ -49,7 +49,7 @@ import numpy as np
 
 from geeros.errors import GeerosInputError
 from geeros.fileio import MAX_LOG_BYTES, read_input_text
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 _DEG = math.pi / 180.0
 
@@ -214,10 +214,11 @@ class Log:
         if missing:
             cols = ", ".join(self.column_of(n) for n in missing)
             raise LogError(
-                tr(
-                    f"{self.path}: row 1 (header): missing column(s) {cols}, needed for {why}",
-                    f"{self.path} : ligne 1 (en-tête) : colonne(s) manquante(s) {cols}, "
-                    f"nécessaire(s) pour {why}",
+                _t(
+                    "{path}: row 1 (header): missing column(s) {cols}, needed for {why}",
+                    path=self.path,
+                    cols=cols,
+                    why=why,
                 )
             )
 
@@ -247,26 +248,29 @@ def _numbers(path: Path, header: str, cells: Sequence[str], lines: np.ndarray) -
         try:
             v = float(text)
         except ValueError:
-            what = (
-                tr("is empty", "est vide")
-                if not text
-                else tr(f"{text!r} is not a number", f"{text!r} n'est pas un nombre")
-            )
+            what = _t("is empty") if not text else _t("{text!r} is not a number", text=text)
             raise LogError(
-                f"{path}: {tr('row', 'ligne')} {int(lines[i])}, "
-                f"{tr('column', 'colonne')} {header!r}: {what}"
+                _t(
+                    "{path}: {value} {lines}, {value2} {header!r}: {what}",
+                    path=path,
+                    value=_t("row"),
+                    lines=int(lines[i]),
+                    value2=_t("column"),
+                    header=header,
+                    what=what,
+                )
             ) from None
         if not math.isfinite(v):
             raise LogError(
-                f"{path}: {tr('row', 'ligne')} {int(lines[i])}, {tr('column', 'colonne')} "
-                f"{header!r}: {text!r} " + tr("is not a finite number", "n'est pas un nombre fini")
+                f"{path}: {_t('row')} {int(lines[i])}, {_t('column')} "
+                f"{header!r}: {text!r} " + _t("is not a finite number")
             )
         out[i] = v
     return out
 
 
 def _split_lines(path: Path) -> list[tuple[int, list[str]]]:
-    text = read_input_text(path, tr("log file", "fichier journal"), LogError, MAX_LOG_BYTES)
+    text = read_input_text(path, _t("log file"), LogError, MAX_LOG_BYTES)
     rows = []
     for k, line in enumerate(text.split("\n"), start=1):
         line = line.rstrip("\r")
@@ -274,7 +278,7 @@ def _split_lines(path: Path) -> list[tuple[int, list[str]]]:
             continue
         rows.append((k, [c.strip() for c in line.split(",")]))
     if not rows:
-        raise LogError(tr(f"{path}: the file is empty", f"{path} : le fichier est vide"))
+        raise LogError(_t("{path}: the file is empty", path=path))
     return rows
 
 
@@ -322,26 +326,30 @@ def _build(
     for k, r in body:
         if len(r) != width:
             raise LogError(
-                tr(
-                    f"{path}: row {k}: {len(r)} fields, the header has {width}",
-                    f"{path} : ligne {k} : {len(r)} champs, l'en-tête en a {width}",
+                _t(
+                    "{path}: row {k}: {n_r} fields, the header has {width}",
+                    path=path,
+                    k=k,
+                    n_r=len(r),
+                    width=width,
                 )
             )
     if not body:
-        raise LogError(tr(f"{path}: no data rows", f"{path} : aucune ligne de données"))
+        raise LogError(_t("{path}: no data rows", path=path))
     lines = np.array([k for k, _ in body], dtype=int)
     t = _numbers(path, time_header, [r[time_col] for _, r in body], lines) * time_scale
     back = np.flatnonzero(np.diff(t) < 0)
     if back.size:
         i = int(back[0]) + 1
         raise LogError(
-            tr(
-                f"{path}: row {lines[i]}, column {time_header!r}: time goes backwards "
-                f"({t[i - 1]:g} s then {t[i]:g} s; did the program restart its clock? "
-                "keep one run per file)",
-                f"{path} : ligne {lines[i]}, colonne {time_header!r} : le temps recule "
-                f"({t[i - 1]:g} s puis {t[i]:g} s ; le programme a-t-il redémarré son horloge ? "
-                "une seule exécution par fichier)",
+            _t(
+                "{path}: row {lines}, column {time_header!r}: time goes backwards ({t:g} s then "
+                "{t2:g} s; did the program restart its clock? keep one run per file)",
+                path=path,
+                lines=lines[i],
+                time_header=time_header,
+                t=t[i - 1],
+                t2=t[i],
             )
         )
     raw: dict[str, tuple[str, list[str], float]] = {}
@@ -380,21 +388,17 @@ def read_myviz(path: str | os.PathLike[str], program: str | None = None) -> Log:
     prog = program or detect_program(header)
     if prog is None or prog not in PROGRAMS:
         raise LogError(
-            tr(
-                f"{p}: row 1 (header): cannot tell which lab program wrote these keys "
-                f"({', '.join(header)}); give --program ({', '.join(PROGRAMS)})",
-                f"{p} : ligne 1 (en-tête) : impossible de savoir quel programme a écrit ces clés "
-                f"({', '.join(header)}) ; précisez --program ({', '.join(PROGRAMS)})",
+            _t(
+                "{p}: row 1 (header): cannot tell which lab program wrote these keys ({header}); "
+                "give --program ({PROGRAMS})",
+                p=p,
+                header=", ".join(header),
+                PROGRAMS=", ".join(PROGRAMS),
             )
         )
     spec = PROGRAMS[prog].by_key()
     if "Temps" not in header:
-        raise LogError(
-            tr(
-                f"{p}: row 1 (header): no column 'Temps' (time)",
-                f"{p} : ligne 1 (en-tête) : pas de colonne 'Temps' (temps)",
-            )
-        )
+        raise LogError(_t("{p}: row 1 (header): no column 'Temps' (time)", p=p))
     columns = {
         spec[h].name: (j, spec[h].scale, spec[h].decimals)
         for j, h in enumerate(header)
@@ -414,11 +418,9 @@ def read_twin(path: str | os.PathLike[str]) -> Log:
     header = [h.split(" (")[0].strip() for h in rows[0][1]]
     if not header or header[0] not in ("t", "time"):
         raise LogError(
-            tr(
-                f"{p}: row 1 (header): not a twin recording (the first column must "
-                "be time 't (s)')",
-                f"{p} : ligne 1 (en-tête) : pas un enregistrement du jumeau (la "
-                "première colonne doit être le temps 't (s)')",
+            _t(
+                "{p}: row 1 (header): not a twin recording (the first column must be time 't (s)')",
+                p=p,
             )
         )
     known = set(PROGRAMS["geeros"].by_name()) | {"V_batt", "V_RD", "V_RG", "running"}
@@ -436,28 +438,18 @@ def parse_column_map(items: Iterable[str]) -> dict[str, str]:
             name, sep, head = part.partition("=")
             name, head = name.strip(), head.strip()
             if not sep or not name or not head:
-                raise LogError(
-                    tr(
-                        f"--columns expects NAME=HEADER, got {part!r}",
-                        f"--columns attend NOM=EN-TÊTE, reçu {part!r}",
-                    )
-                )
+                raise LogError(_t("--columns expects NAME=HEADER, got {part!r}", part=part))
             if name not in known:
                 raise LogError(
-                    tr(
-                        f"--columns: unknown signal {name!r}; known: {', '.join(sorted(known))}",
-                        f"--columns : signal inconnu {name!r} ; connus : "
-                        f"{', '.join(sorted(known))}",
+                    _t(
+                        "--columns: unknown signal {name!r}; known: {known}",
+                        name=name,
+                        known=", ".join(sorted(known)),
                     )
                 )
             out[name] = head
     if "t" not in out:
-        raise LogError(
-            tr(
-                "--columns must map the time: t=HEADER (in s)",
-                "--columns doit donner le temps : t=EN-TÊTE (en s)",
-            )
-        )
+        raise LogError(_t("--columns must map the time: t=HEADER (in s)"))
     return out
 
 
@@ -470,9 +462,10 @@ def read_generic(path: str | os.PathLike[str], columns: Mapping[str, str], progr
     p = Path(path)
     if program not in PROGRAMS:
         raise LogError(
-            tr(
-                f"unknown program {program!r}; use one of {', '.join(PROGRAMS)}",
-                f"programme inconnu {program!r} ; choisir parmi {', '.join(PROGRAMS)}",
+            _t(
+                "unknown program {program!r}; use one of {PROGRAMS}",
+                program=program,
+                PROGRAMS=", ".join(PROGRAMS),
             )
         )
     rows = _split_lines(p)
@@ -481,9 +474,11 @@ def read_generic(path: str | os.PathLike[str], columns: Mapping[str, str], progr
     for name, head in columns.items():
         if head not in header:
             raise LogError(
-                tr(
-                    f"{p}: row 1 (header): no column {head!r} (for {name})",
-                    f"{p} : ligne 1 (en-tête) : pas de colonne {head!r} (pour {name})",
+                _t(
+                    "{p}: row 1 (header): no column {head!r} (for {name})",
+                    p=p,
+                    head=head,
+                    name=name,
                 )
             )
         idx[name] = header.index(head)

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t, tr
 
 
 @dataclass(frozen=True)
@@ -107,9 +107,10 @@ def plan(names: Sequence[str], lang: str | None = None) -> tuple[list[Step], dic
     for n in names:
         if n not in fittable():
             raise GeerosInputError(
-                tr(
-                    f"--plan: unknown parameter {n!r}; known: {', '.join(fittable())}",
-                    f"--plan : paramètre inconnu {n!r} ; connus : {', '.join(fittable())}",
+                _t(
+                    "--plan: unknown parameter {n!r}; known: {value}",
+                    n=n,
+                    value=", ".join(fittable()),
                 )
             )
         found = [s for s in STEPS if n in s.reveals]
@@ -131,24 +132,19 @@ def plan(names: Sequence[str], lang: str | None = None) -> tuple[list[Step], dic
 def plan_text(names: Sequence[str], lang: str | None = None) -> str:
     """The plan as text for the terminal, in the current language (or ``lang``)."""
     steps, other = plan(names, lang)
-    lines = [
-        tr("Identification plan for: ", "Plan d'identification pour : ", lang) + ", ".join(names)
-    ]
+    lines = [_t("Identification plan for: ", lang) + ", ".join(names)]
     for k, s in enumerate(steps, start=1):
         lines += [
-            f"{k}. {s.program} ({tr('dashboard', 'tableau de bord', lang)} {s.dashboard}), "
-            f"{tr('about', 'environ', lang)} {s.duration_s:g} s:",
+            f"{k}. {s.program} ({_t('dashboard', lang)} {s.dashboard}), "
+            f"{_t('about', lang)} {s.duration_s:g} s:",
             f"   {tr(s.signal_en, s.signal_fr, lang)}",
+            "   " + _t("reveals: ", lang) + ", ".join(r for r in s.reveals if r in names),
             "   "
-            + tr("reveals: ", "révèle : ", lang)
-            + ", ".join(r for r in s.reveals if r in names),
-            "   "
-            + tr(
-                "save the Results widget (savefile.csv), then: geeros identify "
-                f"savefile.csv --experiment {s.key}",
-                "enregistrez le widget Résultats (savefile.csv), puis : geeros identify "
-                f"savefile.csv --experiment {s.key}",
+            + _t(
+                "save the Results widget (savefile.csv), then: geeros identify savefile.csv "
+                "--experiment {key}",
                 lang,
+                key=s.key,
             ),
         ]
     for n, how in other.items():

@@ -34,7 +34,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from geeros import fileio
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.identify.experiments import SENSOR_PARAMETERS
 from geeros.params import PARAMETER_SPECS
 from geeros.report.report import _json_safe, check_out_dir
@@ -56,11 +56,11 @@ _UNITS = {
 
 
 def _NOT_ID(lang: str) -> str:
-    return tr("Not identifiable from these logs", "Non identifiables avec ces journaux", lang)
+    return _t("Not identifiable from these logs", lang)
 
 
 def _BASE(lang: str) -> str:
-    return tr("base parameters", "paramètres de départ", lang)
+    return _t("base parameters", lang)
 
 
 @dataclass
@@ -90,12 +90,12 @@ def _fmt(v: float | None) -> str:
 def _ci_source(result: Any, lang: str) -> str:
     """Where the reported 95 % intervals come from."""
     if result.sim_draws:
-        return tr(
-            f"{result.sim_draws} simulated logs, refitted (bias-corrected)",
-            f"{result.sim_draws} journaux simulés, réajustés (biais corrigé)",
+        return _t(
+            "{sim_draws} simulated logs, refitted (bias-corrected)",
             lang,
+            sim_draws=result.sim_draws,
         )
-    return tr("Jacobian", "jacobienne", lang)
+    return _t("Jacobian", lang)
 
 
 def _sha(path: Path) -> str:
@@ -163,19 +163,19 @@ def _fit_figure(
     axes = fig.subplots(len(sigs), 2, squeeze=False, sharex=True)
     for k, s in enumerate(sigs):
         ax, axr = axes[k]
-        ax.plot(t, meas[s], ".", ms=2, color="k", label=tr("measured", "mesuré", lang))
-        ax.plot(t, pred["start"][s], color="tab:gray", lw=1, label=tr("start", "départ", lang))
-        ax.plot(t, pred["fit"][s], color="tab:blue", lw=1.2, label=tr("fitted", "ajusté", lang))
+        ax.plot(t, meas[s], ".", ms=2, color="k", label=_t("measured", lang))
+        ax.plot(t, pred["start"][s], color="tab:gray", lw=1, label=_t("start", lang))
+        ax.plot(t, pred["fit"][s], color="tab:blue", lw=1.2, label=_t("fitted", lang))
         ax.set_ylabel(f"{s} ({_UNITS.get(s, 'rad/s')})")
         axr.plot(t, pred["fit"][s] - meas[s], ".", ms=2, color="tab:red")
         axr.axhline(0, color="k", lw=0.5)
-        axr.set_ylabel(tr("residual", "résidu", lang))
+        axr.set_ylabel(_t("residual", lang))
         for a in (ax, axr):
             a.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize="small")
     axes[0][0].set_title(name)
     for a in axes[-1]:
-        a.set_xlabel(tr("time (s)", "temps (s)", lang))
+        a.set_xlabel(_t("time (s)", lang))
     return fig
 
 
@@ -207,16 +207,10 @@ def _interval_figure(result: Any, lang: str) -> Figure:
                 xerr=[[-rel(b[0])], [rel(b[1])]],
                 fmt="s",
                 color="tab:orange",
-                label=tr("bootstrap", "bootstrap", lang) if k == 0 else None,
+                label=_t("bootstrap", lang) if k == 0 else None,
             )
     ax.set_yticks(range(len(names)), names)
-    ax.set_xlabel(
-        tr(
-            "95 % interval around the estimate, % of the starting value",
-            "intervalle à 95 % autour de l'estimation, % de la valeur de départ",
-            lang,
-        )
-    )
+    ax.set_xlabel(_t("95 % interval around the estimate, % of the starting value", lang))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     return fig
@@ -241,7 +235,7 @@ def _corr_figure(result: Any, lang: str) -> Figure:
                 fontsize="small",
             )
     fig.colorbar(im, ax=ax)
-    ax.set_title(tr("correlation of the estimates", "corrélation des estimations", lang))
+    ax.set_title(_t("correlation of the estimates", lang))
     return fig
 
 
@@ -259,7 +253,7 @@ def _table_rows(result: Any, lang: str) -> list[list[str]]:
                 _fmt(result.values[n]),
                 f"[{_fmt(lo)}, {_fmt(hi)}]",
                 f"[{_fmt(b[0])}, {_fmt(b[1])}]" if b is not None else "-",
-                tr("yes", "oui", lang) if ok else tr("NO", "NON", lang),
+                _t("yes", lang) if ok else _t("NO", lang),
             ]
         )
     return rows
@@ -267,13 +261,13 @@ def _table_rows(result: Any, lang: str) -> list[list[str]]:
 
 def _header(lang: str, result: Any) -> list[str]:
     return [
-        tr("parameter", "paramètre", lang),
-        tr("unit", "unité", lang),
-        tr("start", "départ", lang),
-        tr("estimate", "estimation", lang),
+        _t("parameter", lang),
+        _t("unit", lang),
+        _t("start", lang),
+        _t("estimate", lang),
         "95 % (" + _ci_source(result, lang) + ")",
-        tr("95 % (bootstrap)", "95 % (bootstrap)", lang),
-        tr("identifiable", "identifiable", lang),
+        _t("95 % (bootstrap)", lang),
+        _t("identifiable", lang),
     ]
 
 
@@ -287,11 +281,11 @@ def _sections(
         for s, (fit, start) in sig.items()
     ]
     out = [
-        (tr("Estimates", "Estimations", lang), _header(lang, result), _table_rows(result, lang)),
+        (_t("Estimates", lang), _header(lang, result), _table_rows(result, lang)),
         (
-            tr("Residuals (RMS)", "Résidus (valeur efficace)", lang),
-            ["log", "signal", tr("unit", "unité", lang), tr("start", "départ", lang),
-             tr("fitted", "ajusté", lang)],
+            _t("Residuals (RMS)", lang),
+            ["log", "signal", _t("unit", lang), _t("start", lang),
+             _t("fitted", lang)],
             rms,
         ),
     ]  # fmt: skip
@@ -303,14 +297,12 @@ def _sections(
         ]
         out.append(
             (
-                tr(
-                    "Held-back logs (not fitted; the base parameters with the offsets the "
-                    "fit starts from, the logs' means)",
-                    "Journaux réservés (non ajustés ; paramètres de départ avec les décalages "
-                    "dont part l'ajustement, moyennes des journaux)",
+                _t(
+                    "Held-back logs (not fitted; the base parameters with the offsets the fit "
+                    "starts from, the logs' means)",
                     lang,
                 ),
-                ["log", "signal", _BASE(lang), tr("fitted", "ajustés", lang)],
+                ["log", "signal", _BASE(lang), _t("fitted", lang)],
                 rows,
             )
         )
@@ -323,49 +315,42 @@ def _intro(result: Any, lang: str, logs: Sequence[Path]) -> list[str]:
     if any(e.kind in ("balance", "yaw") for e in result.experiments):
         if result.sim_draws:
             caveat = [
-                tr(
-                    f"The 95 % intervals come from {result.sim_draws} logs made again by the "
-                    "twin on the estimate, with every sensor effect, and refitted "
-                    "(bias-corrected): on simulated balancing logs of 20 known robots "
-                    "(benchmarks/identify_coverage.py) they held the truth in "
-                    f"{COVERAGE_SIM} of cases; the Jacobian's alone, in only "
-                    f"{COVERAGE_JAC}. They assume the twin's sensor noise.",
-                    f"Les intervalles à 95 % viennent de {result.sim_draws} journaux refaits "
-                    "par le jumeau sur l'estimation, avec tous les effets des capteurs, et "
-                    "réajustés (biais corrigé) : sur des journaux d'équilibre simulés de 20 "
-                    "robots connus (benchmarks/identify_coverage.py) ils ont contenu la "
-                    f"vraie valeur dans {COVERAGE_SIM} des cas ; ceux de la jacobienne "
-                    f"seule, dans {COVERAGE_JAC} seulement. Ils supposent le bruit des "
-                    "capteurs du jumeau.",
+                _t(
+                    "The 95 % intervals come from {sim_draws} logs made again by the twin on the "
+                    "estimate, with every sensor effect, and refitted (bias-corrected): on "
+                    "simulated balancing logs of 20 known robots "
+                    "(benchmarks/identify_coverage.py) they held the truth in {COVERAGE_SIM} of "
+                    "cases; the Jacobian's alone, in only {COVERAGE_JAC}. They assume the twin's "
+                    "sensor noise.",
                     lang,
+                    sim_draws=result.sim_draws,
+                    COVERAGE_SIM=COVERAGE_SIM,
+                    COVERAGE_JAC=COVERAGE_JAC,
                 )
             ]
         else:
             caveat = [
-                tr(
-                    "Caution: without simulated refits (--simulate 0, or a stand log fitted "
-                    "with the balancing ones) the 95 % intervals of balancing logs are the "
-                    "Jacobian's, too narrow: on simulated logs of 20 "
-                    f"known robots (benchmarks/identify_coverage.py) they held the truth in "
-                    f"only {COVERAGE_JAC} of cases.",
-                    "Attention : sans réajustements simulés (--simulate 0, ou un journal sur "
-                    "cale ajusté avec ceux d'équilibre) les intervalles à 95 % des journaux "
-                    "d'équilibre sont ceux de la jacobienne, trop étroits : "
-                    "sur des journaux simulés de 20 robots connus "
-                    "(benchmarks/identify_coverage.py) ils n'ont contenu la vraie valeur que "
-                    f"dans {COVERAGE_JAC} des cas.",
+                _t(
+                    "Caution: without simulated refits (--simulate 0, or a stand log fitted with "
+                    "the balancing ones) the 95 % intervals of balancing logs are the "
+                    "Jacobian's, too narrow: on simulated logs of 20 known robots "
+                    "(benchmarks/identify_coverage.py) they held the truth in only "
+                    "{COVERAGE_JAC} of cases.",
                     lang,
+                    COVERAGE_JAC=COVERAGE_JAC,
                 )
             ]
     return [
         *caveat,
-        tr("Logs fitted: ", "Journaux ajustés : ", lang) + ", ".join(p.name for p in logs),
-        tr(
-            f"Weighted least squares over {m} residuals, {n} unknowns, {result.nfev} "
-            f"simulations; converged: {result.success}.",
-            f"Moindres carrés pondérés sur {m} résidus, {n} inconnues, {result.nfev} "
-            f"simulations ; convergé : {result.success}.",
+        _t("Logs fitted: ", lang) + ", ".join(p.name for p in logs),
+        _t(
+            "Weighted least squares over {m} residuals, {n} unknowns, {nfev} simulations; "
+            "converged: {success}.",
             lang,
+            m=m,
+            n=n,
+            nfev=result.nfev,
+            success=result.success,
         ),
     ]
 
@@ -376,15 +361,11 @@ def _why(result: Any, lang: str) -> dict[str, str]:
 
 
 def _title(lang: str) -> str:
-    return tr("Identification report", "Rapport d'identification", lang)
+    return _t("Identification report", lang)
 
 
 def _params_note(lang: str) -> str:
-    return tr(
-        "Parameters: params.toml (use it with --params params.toml).",
-        "Paramètres : params.toml (à utiliser avec --params params.toml).",
-        lang,
-    )
+    return _t("Parameters: params.toml (use it with --params params.toml).", lang)
 
 
 def _markdown(
@@ -402,7 +383,7 @@ def _markdown(
             L += [f"## {_NOT_ID(lang)}", ""]
             L += [f"- **{n}**: {w}" for n, w in _why(result, lang).items()]
             L.append("")
-    L += [f"## {tr('Figures', 'Figures', lang)}", ""]
+    L += [f"## {_t('Figures', lang)}", ""]
     L += [f"![{k}]({v})" for k, v in figs.items()]
     L += ["", _params_note(lang), ""]
     return "\n".join(L)
@@ -422,9 +403,9 @@ def _html(
         f"<h1>{esc(_title(lang))}</h1>",
     ]
     if other:
-        P.append(f'<p><a href="{other}">{tr("Version française", "English version", lang)}</a></p>')
+        P.append(f'<p><a href="{other}">{_t("Version française", lang)}</a></p>')
     P += [f"<p>{esc(line)}</p>" for line in _intro(result, lang, logs)]
-    no = tr("NO", "NON", lang)
+    no = _t("NO", lang)
     for k, (title, head, rows) in enumerate(_sections(result, lang, holdout)):
         P.append(f"<h2>{esc(title)}</h2><table><tr>")
         P.append("".join(f"<th>{esc(h)}</th>" for h in head) + "</tr>")
@@ -438,7 +419,7 @@ def _html(
             P.append(f"<h2>{esc(_NOT_ID(lang))}</h2><ul>")
             P += [f"<li><b>{esc(n)}</b>: {esc(w)}</li>" for n, w in _why(result, lang).items()]
             P.append("</ul>")
-    P.append(f"<h2>{tr('Figures', 'Figures', lang)}</h2>")
+    P.append(f"<h2>{_t('Figures', lang)}</h2>")
     P += [f'<figure><img src="{v}" alt="{k}"></figure>' for k, v in figs.items()]
     P.append(f'<p><a href="params.toml">params.toml</a>: {esc(_params_note(lang))}</p>')
     P.append("</body>\n</html>\n")

@@ -57,7 +57,7 @@ from typing import Literal
 import numpy as np
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.model import _kernels, ckernels
 from geeros.params import PARAMETER_NAMES, ParameterSet
 
@@ -178,8 +178,7 @@ def params_array(params: ParameterSet | Sequence[ParameterSet] | np.ndarray) -> 
         arr = np.asarray(params, dtype=np.float64)
         if not np.all(np.isfinite(arr)):
             raise GeerosInputError(
-                tr("params: the parameter array must be finite",
-                   "params : le tableau de paramètres doit être fini")
+                _t("params: the parameter array must be finite")
             )  # fmt: skip
     elif (
         isinstance(params, Sequence)
@@ -190,14 +189,19 @@ def params_array(params: ParameterSet | Sequence[ParameterSet] | np.ndarray) -> 
         arr = np.stack([p.as_array() for p in params])
     else:
         raise GeerosInputError(
-            tr("params must be a ParameterSet, a non-empty sequence of them or an array, got "
-               f"{type(params).__name__}",
-               "params doit être un ParameterSet, une suite non vide de ParameterSet ou un "
-               f"tableau, reçu {type(params).__name__}")
+            _t(
+                "params must be a ParameterSet, a non-empty sequence of them or an array, got "
+                "{params_type}",
+                params_type=type(params).__name__
+            )
         )  # fmt: skip
     if arr.ndim not in (1, 2) or arr.shape[-1] != len(PARAMETER_NAMES):
-        raise GeerosInputError(f"params: the parameter array must end in {len(PARAMETER_NAMES)} "
-                               f"values, got shape {arr.shape}")  # fmt: skip
+        raise GeerosInputError(_t(
+            "params: the parameter array must end in {n_PARAMETER_NAMES} values, got shape "
+            "{shape}",
+            n_PARAMETER_NAMES=len(PARAMETER_NAMES),
+            shape=arr.shape
+        ))  # fmt: skip
     return arr
 
 
@@ -221,15 +225,19 @@ def batch_array(value: object, name: str, width: int) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise GeerosInputError(tr(f"{name} must be an array of numbers",
-                                  f"{name} doit être un tableau de nombres")) from None  # fmt: skip
+        raise GeerosInputError(_t(
+            "{name} must be an array of numbers",
+            name=name
+        )) from None  # fmt: skip
     if arr.ndim not in (1, 2) or arr.shape[-1] != width:
-        raise GeerosInputError(tr(f"{name} must have shape ({width},) or (N, {width}), got "
-                                  f"{arr.shape}",
-                                  f"{name} doit être de forme ({width},) ou (N, {width}), reçu "
-                                  f"{arr.shape}"))  # fmt: skip
+        raise GeerosInputError(_t(
+            "{name} must have shape ({width},) or (N, {width}), got {shape}",
+            name=name,
+            width=width,
+            shape=arr.shape
+        ))  # fmt: skip
     if not np.all(np.isfinite(arr)):
-        raise GeerosInputError(tr(f"{name} must be finite", f"{name} doit être fini"))
+        raise GeerosInputError(_t("{name} must be finite", name=name))
     return arr
 
 
@@ -259,17 +267,11 @@ def check_model(equations: str, variant: str) -> None:
     """
     if equations not in EQUATIONS:
         raise GeerosInputError(
-            tr(
-                f"unknown equations {equations!r}; use 'exact' or 'seed'",
-                f"équations inconnues {equations!r} ; utiliser 'exact' ou 'seed'",
-            )
+            _t("unknown equations {equations!r}; use 'exact' or 'seed'", equations=equations)
         )
     if variant not in ("rigid", "inductance"):
         raise GeerosInputError(
-            tr(
-                f"unknown model variant {variant!r}; use 'rigid' or 'inductance'",
-                f"variante de modèle inconnue {variant!r} ; utiliser 'rigid' ou 'inductance'",
-            )
+            _t("unknown model variant {variant!r}; use 'rigid' or 'inductance'", variant=variant)
         )
 
 
@@ -373,7 +375,9 @@ class GeerosModel:
         self.kernel = kernel_name(equations, variant)
         self.equations: Equations = equations
         if backend not in ("auto", "c", "numpy"):
-            raise GeerosInputError(f"unknown backend {backend!r}; use 'auto', 'c' or 'numpy'")
+            raise GeerosInputError(
+                _t("unknown backend {backend!r}; use 'auto', 'c' or 'numpy'", backend=backend)
+            )
         self.variant: Variant = variant
         self.params = params
         self.p = params_array(params)
@@ -382,7 +386,7 @@ class GeerosModel:
         self.n_x = len(self.states)
         lib = ckernels.load() if backend in ("auto", "c") else None
         if backend == "c" and lib is None:
-            raise GeerosInputError("backend 'c' requested but the C kernels could not be built")
+            raise GeerosInputError(_t("backend 'c' requested but the C kernels could not be built"))
         self._lib = lib
         self.backend = "c" if lib is not None else "numpy"
 
@@ -409,10 +413,14 @@ class GeerosModel:
             np.broadcast_shapes(xa.shape[:-1], ua.shape[:-1], wa.shape[:-1], self.p.shape[:-1])
         except ValueError:
             raise GeerosInputError(
-                tr(f"x {xa.shape}, u {ua.shape}, w {wa.shape} and the parameters "
-                   f"{self.p.shape} disagree on the number of robots",
-                   f"x {xa.shape}, u {ua.shape}, w {wa.shape} et les paramètres "
-                   f"{self.p.shape} ne donnent pas le même nombre de robots")
+                _t(
+                    "x {shape}, u {shape2}, w {shape3} and the parameters {shape4} disagree on "
+                    "the number of robots",
+                    shape=xa.shape,
+                    shape2=ua.shape,
+                    shape3=wa.shape,
+                    shape4=self.p.shape
+                )
             ) from None  # fmt: skip
         return rhs_kernel(self.equations, self.variant)(xa, ua, wa, self.p)
 
@@ -502,7 +510,9 @@ class GeerosModel:
         for arr, width in ((u, 2), (w, 3), (self.p, len(PARAMETER_NAMES))):
             a2 = np.ascontiguousarray(arr, dtype=np.float64).reshape(-1, width)
             if a2.shape[0] not in (1, N):
-                raise GeerosInputError(f"batch of {a2.shape[0]} does not match {N} robots")
+                raise GeerosInputError(
+                    _t("batch of {shape} does not match {N} robots", shape=a2.shape[0], N=N)
+                )
             args += [a2, 0 if a2.shape[0] == 1 else width]
         fn = getattr(self._lib, f"geeros_{self.kernel}_rk4")
         fn(N, int(nsteps), float(h), xb, *args)

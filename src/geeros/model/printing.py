@@ -33,6 +33,7 @@ from sympy.printing.str import StrPrinter
 
 from geeros.errors import GeerosInputError
 from geeros.fileio import write_text_atomic
+from geeros.i18n import _t
 from geeros.model import seed as sd
 from geeros.model import symbolic as s
 
@@ -134,7 +135,9 @@ def render_equation(eq: s.Equation, fmt: Format = "text", seed_notation: bool = 
     $$\\dot{\\theta}_{m} = \\frac{v_{m}}{R} \\tag{47}$$
     """
     if fmt not in FORMATS:
-        raise GeerosInputError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
+        raise GeerosInputError(
+            _t("unknown format {fmt!r}; use one of {FORMATS}", fmt=fmt, FORMATS=", ".join(FORMATS))
+        )
     rels = _relations(eq, seed_notation)
     note = f" [{eq.note}]" if eq.note else ""
     if fmt == "text":

@@ -47,6 +47,7 @@ from sympy.core.function import AppliedUndef
 from sympy.parsing.sympy_parser import auto_number, parse_expr
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.model import symbolic as s
 
 Kind = Literal["garbled", "wrong symbol", "cut off", "sign", "missing", "inconsistent",
@@ -259,13 +260,15 @@ def compare(number: int, derivation: s.Derivation | None = None) -> Comparison:
         return compare_relations(derived, seq.relations, number)
     if seq.terms:
         return compare_terms(derived, seq.terms, number)
-    raise NotComparableError(f"eq. {number} has nothing legible to compare")
+    raise NotComparableError(_t("eq. {number} has nothing legible to compare", number=number))
 
 
 def compare_literal(defect: Defect, derivation: s.Derivation | None = None) -> Comparison:
     """Compare a defect's literal printed form with the derivation (it must differ)."""
     if defect.literal is None:
-        raise NotComparableError(f"the defect at {defect.location} has no literal printed form")
+        raise NotComparableError(
+            _t("the defect at {location} has no literal printed form", location=defect.location)
+        )
     dv = derivation if derivation is not None else s.derive()
     number = defect.numbers[0]
     return compare_relations(dv.equations[number].relations, defect.literal, number)
@@ -378,23 +381,39 @@ def parse(text: str, names: Mapping[str, Any], where: str = "expression") -> sp.
     try:
         tokens = list(tokenize.generate_tokens(io.StringIO(flat).readline))
     except (tokenize.TokenError, SyntaxError) as exc:
-        raise SeedDataError(f"{where}: cannot read {flat!r}: {exc}") from None
+        raise SeedDataError(
+            _t("{where}: cannot read {flat!r}: {exc}", where=where, flat=flat, exc=exc)
+        ) from None
     unknown = sorted({t.string for t in tokens if t.type == tokenize.NAME} - names.keys())
     if unknown:
-        raise SeedDataError(f"{where}: unknown symbol{'s' if len(unknown) > 1 else ''}"
-                            f" {', '.join(unknown)} in {flat!r}")  # fmt: skip
+        raise SeedDataError(_t(
+            "{where}: unknown symbol{value} {unknown} in {flat!r}",
+            where=where,
+            value='s' if len(unknown) > 1 else '',
+            unknown=', '.join(unknown),
+            flat=flat
+        ))  # fmt: skip
     for tok in tokens:
         if not (tok.type in _LAYOUT or tok.type == tokenize.NAME
                 or (tok.type == tokenize.OP and tok.string in _OPERATORS)
                 or (tok.type == tokenize.NUMBER and _NUMBER.fullmatch(tok.string))):  # fmt: skip
-            raise SeedDataError(f"{where}: {tok.string!r} is not allowed in {flat!r}")
+            raise SeedDataError(
+                _t(
+                    "{where}: {string!r} is not allowed in {flat!r}",
+                    where=where,
+                    string=tok.string,
+                    flat=flat,
+                )
+            )
     try:
         expr = parse_expr(flat, local_dict=dict(names), transformations=(auto_number,),
                           global_dict={"__builtins__": {}, **_GLOBALS})  # fmt: skip
     except Exception as exc:  # SymPy raises many kinds of errors on ill-formed input
-        raise SeedDataError(f"{where}: cannot evaluate {flat!r}: {exc}") from None
+        raise SeedDataError(
+            _t("{where}: cannot evaluate {flat!r}: {exc}", where=where, flat=flat, exc=exc)
+        ) from None
     if not isinstance(expr, sp.Expr):
-        raise SeedDataError(f"{where}: {flat!r} is not an expression")
+        raise SeedDataError(_t("{where}: {flat!r} is not an expression", where=where, flat=flat))
     return expr
 
 
@@ -419,14 +438,28 @@ class _Record:
             where += f" ({label.format(_text(str(data[key])))})"
         self.where = where
         if not isinstance(data, dict):
-            raise SeedDataError(f"{where}: expected a table, got {data!r}")
+            raise SeedDataError(
+                _t("{where}: expected a table, got {data!r}", where=where, data=data)
+            )
         unknown = sorted(data.keys() - fields.keys())
         if unknown:
-            raise SeedDataError(f"{where}: unknown field{'s' if len(unknown) > 1 else ''}"
-                                f" {', '.join(unknown)} (known: {', '.join(fields)})")  # fmt: skip
+            raise SeedDataError(_t(
+                "{where}: unknown field{value} {unknown} (known: {fields})",
+                where=where,
+                value='s' if len(unknown) > 1 else '',
+                unknown=', '.join(unknown),
+                fields=', '.join(fields)
+            ))  # fmt: skip
         for key, value in data.items():
             if not isinstance(value, fields[key]) or isinstance(value, bool):
-                raise SeedDataError(f"{where}: field {key} = {value!r} has the wrong type")
+                raise SeedDataError(
+                    _t(
+                        "{where}: field {key} = {value!r} has the wrong type",
+                        where=where,
+                        key=key,
+                        value=value,
+                    )
+                )
         self.data = data
 
     def get(self, key: str, default: Any = None) -> Any:
@@ -434,7 +467,7 @@ class _Record:
 
     def require(self, key: str) -> Any:
         if key not in self.data:
-            raise SeedDataError(f"{self.where}: field {key} is missing")
+            raise SeedDataError(_t("{where}: field {key} is missing", where=self.where, key=key))
         return self.data[key]
 
     def fail(self, message: str) -> SeedDataError:
@@ -463,13 +496,19 @@ def _read(path: Path, array: str, extra: tuple[str, ...] = ()) -> dict[str, list
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise SeedDataError(f"{path}: cannot read: {exc.strerror}") from None
+        raise SeedDataError(
+            _t("{path}: cannot read: {strerror}", path=path, strerror=exc.strerror)
+        ) from None
     except tomllib.TOMLDecodeError as exc:
-        raise SeedDataError(f"{path}: {exc}") from None
+        raise SeedDataError(_t("{path}: {exc}", path=path, exc=exc)) from None
     unknown = sorted(data.keys() - {array, *extra})
     if unknown or not isinstance(data.get(array), list):
-        raise SeedDataError(f"{path}: expected [[{array}]] records only, found"
-                            f" {', '.join(unknown) or 'no ' + array}")  # fmt: skip
+        raise SeedDataError(_t(
+            "{path}: expected [[{array}]] records only, found {value}",
+            path=path,
+            array=array,
+            value=', '.join(unknown) or 'no ' + array
+        ))  # fmt: skip
     return {key: data.get(key, []) for key in (array, *extra)}
 
 
@@ -528,7 +567,9 @@ def _equation_records(path: Path) -> tuple[dict[str, list[Any]], list[_Record]]:
         records.append(rec)
     missing = sorted(set(range(1, 63)) - seen)
     if missing:
-        raise SeedDataError(f"{path}: no record for eq. {', '.join(map(str, missing))}")
+        raise SeedDataError(
+            _t("{path}: no record for eq. {str}", path=path, str=", ".join(map(str, missing)))
+        )
     return raw, sorted(records, key=lambda r: r.data["number"])
 
 

@@ -27,6 +27,7 @@ from PIL import Image
 
 from geeros.errors import GeerosInputError
 from geeros.fileio import atomic_write
+from geeros.i18n import _t
 
 #: Drawn thickness of the body in the side view (m); the model has no such parameter.
 BODY_DEPTH = 0.05
@@ -91,9 +92,15 @@ def write_animation(
     """
     out = Path(path)
     if out.suffix.lower() != ".gif":
-        raise GeerosInputError(f"animation file must end in .gif, got {str(out)!r}")
+        raise GeerosInputError(_t("animation file must end in .gif, got {out!r}", out=str(out)))
     if not (fps > 0 and max_frames > 0):
-        raise GeerosInputError(f"fps and max_frames must be positive, got {fps!r}, {max_frames!r}")
+        raise GeerosInputError(
+            _t(
+                "fps and max_frames must be positive, got {fps!r}, {max_frames!r}",
+                fps=fps,
+                max_frames=max_frames,
+            )
+        )
     R = _param(result, robot, "R", 0.045)
     a = _param(result, robot, "a", 0.1)
     W = _param(result, robot, "W", 0.17)

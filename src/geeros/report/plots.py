@@ -23,7 +23,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from geeros.i18n import tr
+from geeros.i18n import _t, tr
 from geeros.robot import CM_PER_M, PWM_FULL_SCALE
 
 #: Event styles: colour and label pair (English, French).
@@ -72,7 +72,7 @@ def _finish(axes: list[Axes], lang: str | None) -> None:
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
-    axes[-1].set_xlabel(tr("time (s)", "temps (s)", lang))
+    axes[-1].set_xlabel(_t("time (s)", lang))
 
 
 def plot_tilt(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
@@ -88,12 +88,12 @@ def plot_tilt(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
         Language of the labels.
     """
     fig, (ax,) = _new_figure()
-    ax.plot(result.t, np.degrees(_sig(result, "theta", robot)), label=tr("true", "vraie", lang))
+    ax.plot(result.t, np.degrees(_sig(result, "theta", robot)), label=_t("true", lang))
     est = _opt(result, "theta_est", robot)
     if est is not None:
-        ax.plot(result.t, np.degrees(est), "--", label=tr("estimated", "estimée", lang))
-    ax.set_ylabel(tr("tilt (deg)", "inclinaison (deg)", lang))
-    ax.set_title(tr("Tilt, true and estimated", "Inclinaison, vraie et estimée", lang))
+        ax.plot(result.t, np.degrees(est), "--", label=_t("estimated", lang))
+    ax.set_ylabel(_t("tilt (deg)", lang))
+    ax.set_title(_t("Tilt, true and estimated", lang))
     _mark_events(ax, result, robot, lang)
     _finish([ax], lang)
     return fig
@@ -104,13 +104,13 @@ def _plot_tracking(result: Any, robot: int, lang: str | None, names: tuple[str, 
     """A true signal, its measurement (if recorded) and its set-point, in display units."""
     true, measured, reference = names
     fig, (ax,) = _new_figure()
-    ax.plot(result.t, to_unit(_sig(result, true, robot)), label=tr("true", "vraie", lang))
+    ax.plot(result.t, to_unit(_sig(result, true, robot)), label=_t("true", lang))
     meas = _opt(result, measured, robot)
     if meas is not None:
         ax.plot(result.t, to_unit(meas), alpha=0.7, linewidth=0.8,
-                label=tr("measured (encoders)", "mesurée (codeurs)", lang))  # fmt: skip
+                label=_t("measured (encoders)", lang))  # fmt: skip
     ax.plot(result.t, to_unit(_sig(result, reference, robot)), "k--",
-            label=tr("set-point", "consigne", lang))  # fmt: skip
+            label=_t("set-point", lang))  # fmt: skip
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     _mark_events(ax, result, robot, lang)
@@ -132,8 +132,8 @@ def plot_speed(result: Any, robot: int = 0, lang: str | None = None) -> Figure:
     """
     return _plot_tracking(
         result, robot, lang, ("v_m", "vx_meas", "vxref"), lambda v: CM_PER_M * v,
-        tr("speed (cm/s)", "vitesse (cm/s)", lang),
-        tr("Longitudinal speed and set-point", "Vitesse longitudinale et consigne", lang),
+        _t("speed (cm/s)", lang),
+        _t("Longitudinal speed and set-point", lang),
     )  # fmt: skip
 
 
@@ -151,8 +151,8 @@ def plot_yaw_rate(result: Any, robot: int = 0, lang: str | None = None) -> Figur
     """
     return _plot_tracking(
         result, robot, lang, ("xi", "xi_meas", "xiref"), np.degrees,
-        tr("yaw rate (deg/s, > 0 left)", "vitesse de lacet (deg/s, > 0 à gauche)", lang),
-        tr("Yaw rate and set-point", "Vitesse de lacet et consigne", lang),
+        _t("yaw rate (deg/s, > 0 left)", lang),
+        _t("Yaw rate and set-point", lang),
     )  # fmt: skip
 
 
@@ -170,12 +170,12 @@ def plot_voltages(result: Any, robot: int = 0, lang: str | None = None) -> Figur
     """
     fig, (ax_v, ax_p) = _new_figure(2)
     for side, colour in (("RD", "tab:blue"), ("RG", "tab:orange")):
-        name = tr("right", "droit", lang) if side == "RD" else tr("left", "gauche", lang)
+        name = _t("right", lang) if side == "RD" else _t("left", lang)
         ax_v.plot(
             result.t,
             _sig(result, f"V_{side}", robot),
             color=colour,
-            label=f"V_{side} {tr('applied', 'appliquée', lang)} ({name})",
+            label=f"V_{side} {_t('applied', lang)} ({name})",
         )
         cmd = _opt(result, f"V_{side}_cmd", robot)
         if cmd is not None:
@@ -184,21 +184,19 @@ def plot_voltages(result: Any, robot: int = 0, lang: str | None = None) -> Figur
                 cmd,
                 ":",
                 color=colour,
-                label=f"V_{side} {tr('command', 'commande', lang)}",
+                label=f"V_{side} {_t('command', lang)}",
             )
         pwm = _opt(result, f"pwm_{side}", robot)
         if pwm is not None:
-            ax_p.plot(result.t, pwm, color=colour, label=f"{tr('PWM', 'MLI', lang)} {name}")
+            ax_p.plot(result.t, pwm, color=colour, label=f"{_t('PWM', lang)} {name}")
     batt = _opt(result, "V_batt", robot)
     if batt is not None:
-        ax_v.plot(
-            result.t, batt, "k-", linewidth=0.8, alpha=0.6, label=tr("battery", "batterie", lang)
-        )
+        ax_v.plot(result.t, batt, "k-", linewidth=0.8, alpha=0.6, label=_t("battery", lang))
     ax_p.axhline(PWM_FULL_SCALE, color="grey", linewidth=0.8)
     ax_p.axhline(-PWM_FULL_SCALE, color="grey", linewidth=0.8)
-    ax_v.set_ylabel(tr("voltage (V)", "tension (V)", lang))
-    ax_p.set_ylabel(tr(f"PWM (counts, +-{PWM_FULL_SCALE})", f"MLI (pas, +-{PWM_FULL_SCALE})", lang))
-    ax_v.set_title(tr("Motor voltages and PWM", "Tensions des moteurs et MLI", lang))
+    ax_v.set_ylabel(_t("voltage (V)", lang))
+    ax_p.set_ylabel(_t("PWM (counts, +-{PWM_FULL_SCALE})", lang, PWM_FULL_SCALE=PWM_FULL_SCALE))
+    ax_v.set_title(_t("Motor voltages and PWM", lang))
     for ax in (ax_v, ax_p):
         _mark_events(ax, result, robot, lang)
     _finish([ax_v, ax_p], lang)
@@ -225,7 +223,7 @@ def plot_path(result: Any, robot: int = 0, lang: str | None = None, marks: int =
     fig = Figure(figsize=(5.5, 5.0), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     x, y, psi = (_sig(result, n, robot) for n in ("x_m", "y_m", "psi"))
-    ax.plot(x, y, color="tab:blue", label=tr("path", "trajectoire", lang))
+    ax.plot(x, y, color="tab:blue", label=_t("path", lang))
     span = max(float(np.ptp(x)), float(np.ptp(y)), 0.1)
     idx = np.linspace(0, len(x) - 1, min(marks, len(x))).astype(int)
     ax.quiver(
@@ -240,7 +238,7 @@ def plot_path(result: Any, robot: int = 0, lang: str | None = None, marks: int =
         headwidth=4,
         color="tab:blue",
         alpha=0.7,
-        label=tr("heading", "cap", lang),
+        label=_t("heading", lang),
     )
     for ev in result.events:
         if ev.robot != robot or ev.name not in EVENT_STYLE:
@@ -248,11 +246,11 @@ def plot_path(result: Any, robot: int = 0, lang: str | None = None, marks: int =
         k = int(np.clip(np.searchsorted(result.t, ev.t), 0, len(x) - 1))
         colour, en, fr = EVENT_STYLE[ev.name]
         ax.plot(x[k], y[k], "o", color=colour, markersize=7, label=tr(en, fr, lang))
-    ax.plot(x[-1], y[-1], "s", color="k", markersize=5, label=tr("end", "fin", lang))
+    ax.plot(x[-1], y[-1], "s", color="k", markersize=5, label=_t("end", lang))
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
-    ax.set_ylabel(tr("y (m, left)", "y (m, à gauche)", lang))
-    ax.set_title(tr("Path seen from above", "Trajectoire vue de dessus", lang))
+    ax.set_ylabel(_t("y (m, left)", lang))
+    ax.set_title(_t("Path seen from above", lang))
     ax.grid(True, alpha=0.3)
     handles, labels = ax.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
@@ -368,20 +366,19 @@ def plot_signals(result: Any, signals: Any = None, robot: int | None = None,
     names = result._check_signals(DEFAULT_SIGNALS if signals is None else signals)
     if robot is not None and not -result.n <= robot < result.n:
         raise GeerosInputError(
-            tr(f"robot {robot} out of range for a batch of {result.n}",
-               f"robot {robot} hors limites pour un lot de {result.n}", lang)
+            _t("robot {robot} out of range for a batch of {n}", lang, robot=robot, n=result.n)
         )  # fmt: skip
     robots = list(range(min(result.n, MAX_LINES))) if robot is None else [robot % result.n]
     fig, axes = _new_figure(len(names))
     for ax, name in zip(axes, names, strict=True):
         data = np.asarray(result.signals[name])
         for i in robots:
-            label = tr(f"robot {i}", f"robot {i}", lang) if len(robots) > 1 else None
+            label = _t("robot {i}", lang, i=i) if len(robots) > 1 else None
             ax.plot(result.t, data[:, i], linewidth=1.0, label=label)
         ax.set_ylabel(f"{name} ({result.units.get(name, '')})")
         _mark_events(ax, result, robots[0], lang)
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0] and len(robots) <= 5:
             ax.legend(loc="best", fontsize="small")
-    axes[-1].set_xlabel(tr("time (s)", "temps (s)", lang))
+    axes[-1].set_xlabel(_t("time (s)", lang))
     return fig

@@ -38,7 +38,7 @@ import numpy as np
 
 from geeros import fileio
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t, tr
 from geeros.report.plots import EVENT_STYLE, FIGURES
 
 #: summary.json's format tag (the directory's ownership is decided by its marker file,
@@ -99,7 +99,9 @@ def _languages(lang: str) -> tuple[str, ...]:
         return ("en", "fr")
     if lang in ("en", "fr"):
         return (lang,)
-    raise GeerosInputError(f"report language must be 'en', 'fr' or 'both', got {lang!r}")
+    raise GeerosInputError(
+        _t("report language must be 'en', 'fr' or 'both', got {lang_!r}", lang_=lang)
+    )
 
 
 def _suffix(lang: str) -> str:
@@ -178,18 +180,18 @@ def _outcome(m: dict[str, Any], status: str, lang: str) -> str:
     if m.get("fell"):
         t = m.get("fall_time_s")
         when = f" t = {t:.2f} s" if isinstance(t, float) and math.isfinite(t) else ""
-        return tr(f"FELL at{when}", f"CHUTE à{when}", lang)
+        return _t("FELL at{when}", lang, when=when)
     if status == "diverged":
-        return tr("DIVERGED (numerical)", "DIVERGENCE (numérique)", lang)
-    return tr("stayed up", "resté debout", lang)
+        return _t("DIVERGED (numerical)", lang)
+    return _t("stayed up", lang)
 
 
 def _csv_note(lang: str) -> str:
-    return tr("robot 0, time in the first column", "robot 0, temps en première colonne", lang)
+    return _t("robot 0, time in the first column", lang)
 
 
 def _parquet_note(lang: str) -> str:
-    return tr("all robots, long table", "tous les robots, table longue", lang)
+    return _t("all robots, long table", lang)
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -201,19 +203,19 @@ def _render_markdown(
 ) -> str:
     name = _scenario_name(result, scenario)
     metrics = result.metrics()
-    lines = [f"# {tr('Simulation report', 'Rapport de simulation', lang)}: {name}", ""]
+    lines = [f"# {_t('Simulation report', lang)}: {name}", ""]
     desc = _scenario_description(scenario, lang)
     if desc:
         lines += [desc, ""]
     lines += [*_context_lines(result, lang, md=True), ""]
-    lines += [f"## {tr('Summary', 'Résumé', lang)}", ""]
-    header = [tr("metric", "indicateur", lang), tr("unit", "unité", lang)]
-    header += [f"{tr('robot', 'robot', lang)} {i}" for i in range(result.n)]
+    lines += [f"## {_t('Summary', lang)}", ""]
+    header = [_t("metric", lang), _t("unit", lang)]
+    header += [f"{_t('robot', lang)} {i}" for i in range(result.n)]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines.append(
         "| "
         + " | ".join(
-            [tr("outcome", "issue", lang), ""]
+            [_t("outcome", lang), ""]
             + [_outcome(m, str(s), lang) for m, s in zip(metrics, result.status, strict=True)]
         )
         + " |"
@@ -221,29 +223,25 @@ def _render_markdown(
     for key, en, fr, unit, scale in METRIC_ROWS:
         row = [tr(en, fr, lang), unit] + [_fmt_metric(m[key], scale) for m in metrics]
         lines.append("| " + " | ".join(row) + " |")
-    lines += ["", f"## {tr('Events', 'Événements', lang)}", ""]
+    lines += ["", f"## {_t('Events', lang)}", ""]
     lines += _event_lines(result, lang, md=True)
-    lines += ["", f"## {tr('Figures', 'Figures', lang)}", ""]
+    lines += ["", f"## {_t('Figures', lang)}", ""]
     for spec in FIGURES:
         lines += [f"### {spec.caption(lang)}", "", f"![{spec.key}]({figures[spec.key]})", ""]
     if animation is not None:
         lines += [
-            f"## {tr('Animation', 'Animation', lang)}",
+            f"## {_t('Animation', lang)}",
             "",
-            tr(
-                "Side view (left) and top view (right).",
-                "Vue de côté (à gauche) et de dessus (à droite).",
-                lang,
-            ),
+            _t("Side view (left) and top view (right).", lang),
             "",
             f"![animation]({animation})",
             "",
         ]
-    lines += [f"## {tr('Data', 'Données', lang)}", ""]
+    lines += [f"## {_t('Data', lang)}", ""]
     lines += [
         f"- `result.csv`: {_csv_note(lang)}",
         f"- `result.parquet`: {_parquet_note(lang)}",
-        f"- `summary.json`: {tr('metrics', 'indicateurs', lang)}",
+        f"- `summary.json`: {_t('metrics', lang)}",
         "",
     ]
     return "\n".join(lines)
@@ -253,17 +251,15 @@ def _context_lines(result: Any, lang: str, md: bool) -> list[str]:
     meta = result.meta
     items = []
     if "controller" in meta:
-        items.append((tr("controller", "correcteur", lang), str(meta["controller"])))
-    items.append((tr("duration", "durée", lang), f"{float(result.t[-1] - result.t[0]):.2f} s"))
-    items.append((tr("robots", "robots", lang), str(result.n)))
+        items.append((_t("controller", lang), str(meta["controller"])))
+    items.append((_t("duration", lang), f"{float(result.t[-1] - result.t[0]):.2f} s"))
+    items.append((_t("robots", lang), str(result.n)))
     if "seed" in meta:
-        items.append((tr("random seed", "graine aléatoire", lang), str(meta["seed"])))
+        items.append((_t("random seed", lang), str(meta["seed"])))
     if result.params:
-        items.append(
-            (tr("parameters", "paramètres", lang), str(getattr(result.params[0], "name", "")))
-        )
+        items.append((_t("parameters", lang), str(getattr(result.params[0], "name", ""))))
     if "sensors" in meta:
-        items.append((tr("sensors", "capteurs", lang), str(meta["sensors"])))
+        items.append((_t("sensors", lang), str(meta["sensors"])))
     if md:
         return [f"- {k}: {v}" for k, v in items]
     return [f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in items]
@@ -276,12 +272,12 @@ def _event_lines(result: Any, lang: str, md: bool) -> list[str]:
         label = tr(style[1], style[2], lang) if style else e.name
         rows.append((f"{e.t:.2f}", str(e.robot), label, e.detail))
     if not rows:
-        return [tr("None.", "Aucun.", lang)] if md else [f"<p>{tr('None.', 'Aucun.', lang)}</p>"]
+        return [_t("None.", lang)] if md else [f"<p>{_t('None.', lang)}</p>"]
     head = (
-        tr("time (s)", "temps (s)", lang),
-        tr("robot", "robot", lang),
-        tr("event", "événement", lang),
-        tr("detail", "détail", lang),
+        _t("time (s)", lang),
+        _t("robot", lang),
+        _t("event", lang),
+        _t("detail", lang),
     )
     if md:
         out = ["| " + " | ".join(head) + " |", "|---|---|---|---|"]
@@ -316,41 +312,37 @@ def _render_html(
 ) -> str:
     name = html.escape(_scenario_name(result, scenario))
     metrics = result.metrics()
-    title = f"{tr('Simulation report', 'Rapport de simulation', lang)}: {name}"
+    title = f"{_t('Simulation report', lang)}: {name}"
     parts = [
         f'<!DOCTYPE html>\n<html lang="{lang}">\n<head>\n<meta charset="utf-8">',
         f"<title>{title}</title>\n<style>{_CSS}</style>\n</head>\n<body>",
         f"<h1>{title}</h1>",
     ]
     if other is not None:
-        parts.append(
-            f'<p><a href="{other}">{tr("Version française", "English version", lang)}</a></p>'
-        )
+        parts.append(f'<p><a href="{other}">{_t("Version française", lang)}</a></p>')
     desc = _scenario_description(scenario, lang)
     if desc:
         parts.append(f"<p>{html.escape(desc)}</p>")
     parts += ["<table>", *_context_lines(result, lang, md=False), "</table>"]
-    parts.append(f"<h2>{tr('Summary', 'Résumé', lang)}</h2>")
-    head = [tr("metric", "indicateur", lang), tr("unit", "unité", lang)]
-    head += [f"{tr('robot', 'robot', lang)} {i}" for i in range(result.n)]
+    parts.append(f"<h2>{_t('Summary', lang)}</h2>")
+    head = [_t("metric", lang), _t("unit", lang)]
+    head += [f"{_t('robot', lang)} {i}" for i in range(result.n)]
     parts += ["<table>", "<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
     cells = "".join(
         f'<td class="{"fell" if m.get("fell") or s == "diverged" else "ok"}">'
         f"{html.escape(_outcome(m, str(s), lang))}</td>"
         for m, s in zip(metrics, result.status, strict=True)
     )
-    parts.append(f"<tr><td>{tr('outcome', 'issue', lang)}</td><td></td>{cells}</tr>")
+    parts.append(f"<tr><td>{_t('outcome', lang)}</td><td></td>{cells}</tr>")
     for key, en, fr, unit, scale in METRIC_ROWS:
         vals = "".join(f"<td>{_fmt_metric(m[key], scale)}</td>" for m in metrics)
         parts.append(f"<tr><td>{html.escape(tr(en, fr, lang))}</td><td>{unit}</td>{vals}</tr>")
     parts.append("</table>")
-    parts.append(f"<h2>{tr('Events', 'Événements', lang)}</h2>")
+    parts.append(f"<h2>{_t('Events', lang)}</h2>")
     parts += _event_lines(result, lang, md=False)
-    parts.append(f"<h2>{tr('Figures', 'Figures', lang)}</h2>")
+    parts.append(f"<h2>{_t('Figures', lang)}</h2>")
     if result.n > 1:
-        parts.append(
-            f"<p>{tr('Figures show robot 0.', 'Les figures montrent le robot 0.', lang)}</p>"
-        )
+        parts.append(f"<p>{_t('Figures show robot 0.', lang)}</p>")
     for spec in FIGURES:
         cap = html.escape(spec.caption(lang))
         parts.append(
@@ -358,22 +350,16 @@ def _render_html(
             f"<figcaption>{cap}</figcaption></figure>"
         )
     if animation is not None:
-        cap = tr(
-            "Side view (left) and top view (right).",
-            "Vue de côté (à gauche) et de dessus (à droite).",
-            lang,
-        )
-        parts.append(f"<h2>{tr('Animation', 'Animation', lang)}</h2>")
+        cap = _t("Side view (left) and top view (right).", lang)
+        parts.append(f"<h2>{_t('Animation', lang)}</h2>")
         parts.append(
             f'<figure id="fig-animation"><img src="{animation}" alt="{cap}">'
             f"<figcaption>{cap}</figcaption></figure>"
         )
-    parts.append(f"<h2>{tr('Data', 'Données', lang)}</h2><ul>")
+    parts.append(f"<h2>{_t('Data', lang)}</h2><ul>")
     parts.append(f'<li><a href="result.csv">result.csv</a>: {_csv_note(lang)}</li>')
     parts.append(f'<li><a href="result.parquet">result.parquet</a>: {_parquet_note(lang)}</li>')
-    parts.append(
-        f'<li><a href="summary.json">summary.json</a>: {tr("metrics", "indicateurs", lang)}</li>'
-    )
+    parts.append(f'<li><a href="summary.json">summary.json</a>: {_t("metrics", lang)}</li>')
     parts.append("</ul>\n</body>\n</html>\n")
     return "\n".join(parts)
 
@@ -392,24 +378,18 @@ def check_out_dir(out_dir: str | os.PathLike[str], kind: str = "report") -> Path
         If the path is a file or a link, or a non-empty directory that is not wholly a
         previous report.
     """
-    p = fileio.check_output_path(out_dir, tr("output path", "chemin de sortie"))
+    p = fileio.check_output_path(out_dir, _t("output path"))
     if not p.exists():
         return p
     if not p.is_dir():
-        raise GeerosInputError(
-            tr(
-                f"output path {str(p)!r} exists and is not a directory",
-                f"le chemin de sortie {str(p)!r} existe et n'est pas un dossier",
-            )
-        )
+        raise GeerosInputError(_t("output path {p!r} exists and is not a directory", p=str(p)))
     if not any(p.iterdir()) or fileio.owned(p, kind):
         return p
     raise GeerosInputError(
-        tr(
-            f"output directory {str(p)!r} is not empty and is not wholly a previous report;"
-            " choose another one (it would be replaced)",
-            f"le dossier de sortie {str(p)!r} n'est pas vide et n'est pas entièrement un"
-            " rapport précédent ; choisissez-en un autre (il serait remplacé)",
+        _t(
+            "output directory {p!r} is not empty and is not wholly a previous report; choose "
+            "another one (it would be replaced)",
+            p=str(p),
         )
     )
 

@@ -38,7 +38,7 @@ from aiohttp import WSMsgType, web
 
 from geeros import __version__, robot
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS, foreign_keys, unknown_keys
 from geeros.server import DEFAULT_HOST, DEFAULT_PORT, limits, protocol, schema
 from geeros.server.process import TwinProcess
@@ -398,23 +398,39 @@ async def _switch(hub: Hub, what: str, name: str) -> dict[str, Any]:
     if what == "controller":
         if name not in hub.controllers:
             raise TwinError(
-                f"unknown controller {name!r}; controllers: {', '.join(hub.controllers)}"
+                _t(
+                    "unknown controller {name!r}; controllers: {controllers}",
+                    name=name,
+                    controllers=", ".join(hub.controllers),
+                )
             )
         settings = twin.with_settings(controller=name)
     elif what == "program":
         if name not in PROGRAMS:
-            raise TwinError(tr(f"unknown program {name!r}; programs: {', '.join(PROGRAMS)}",
-                               f"programme inconnu {name!r} ; programmes : "
-                               f"{', '.join(PROGRAMS)}"))  # fmt: skip
+            raise TwinError(_t(
+                "unknown program {name!r}; programs: {PROGRAMS}",
+                name=name,
+                PROGRAMS=', '.join(PROGRAMS)
+            ))  # fmt: skip
         settings = twin.with_settings(program=name)
     elif what == "preset":
         if name not in hub.presets:
-            raise TwinError(f"unknown preset {name!r}; presets: {', '.join(hub.presets)}")
+            raise TwinError(
+                _t(
+                    "unknown preset {name!r}; presets: {presets}",
+                    name=name,
+                    presets=", ".join(hub.presets),
+                )
+            )
         settings = twin.with_settings(preset=name)
     else:
         if name not in hub.scenarios:
             raise TwinError(
-                f"unknown scenario {name!r}; scenarios: {', '.join(sorted(hub.scenarios))}"
+                _t(
+                    "unknown scenario {name!r}; scenarios: {scenarios}",
+                    name=name,
+                    scenarios=", ".join(sorted(hub.scenarios)),
+                )
             )
         # The scenario's own controller and parameters; scenarios run Geeros.py.
         settings = twin.with_settings(scenario=str(hub.scenarios[name]), controller=None,
@@ -543,15 +559,18 @@ class TwinServer:
             await self._runner.cleanup()
             self._runner = None
             if exc.errno == errno.EADDRINUSE:
-                raise GeerosInputError(tr(
-                    f"port {self.port} on {self.host} is already in use; "
-                    "choose another with --port",
-                    f"le port {self.port} sur {self.host} est déjà utilisé ; "
-                    "choisissez-en un autre avec --port",
+                raise GeerosInputError(_t(
+                    "port {port} on {host} is already in use; choose another with --port",
+                    port=self.port,
+                    host=self.host
                 )) from None  # fmt: skip
             raise GeerosInputError(
-                tr(f"cannot listen on {self.host}:{self.port}: {exc.strerror}",
-                   f"impossible d'écouter sur {self.host}:{self.port} : {exc.strerror}")
+                _t(
+                    "cannot listen on {host}:{port}: {strerror}",
+                    host=self.host,
+                    port=self.port,
+                    strerror=exc.strerror
+                )
             ) from None  # fmt: skip
         self.port = site.port
         self.twin.add_listener(self.hub)

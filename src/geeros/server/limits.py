@@ -22,7 +22,7 @@ from typing import Any
 
 from aiohttp import web
 
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 #: Command budget of a ``/ws`` connection: messages per second, sustained, and burst.
 #: MyViz sends 10 per second (one per widget timer), the maker's API less.
@@ -151,10 +151,10 @@ class _GuardedProtocol(asyncio.Protocol):
         address = str(peer[0]) if isinstance(peer, tuple) and peer else "?"
         if not self.counter.acquire(address):
             limit = self.counter.limit
-            transport.write(_http_response("503 Service Unavailable", tr(
-                f"too many connections from {address} (at most {limit}); close some and retry",
-                f"trop de connexions depuis {address} (au plus {limit}) ; fermez-en et "
-                "réessayez",
+            transport.write(_http_response("503 Service Unavailable", _t(
+                "too many connections from {address} (at most {limit}); close some and retry",
+                address=address,
+                limit=limit
             )))  # fmt: skip
             transport.close()
             return
@@ -168,9 +168,9 @@ class _GuardedProtocol(asyncio.Protocol):
         self._timer = None
         self.counter.timed_out += 1
         if self.transport is not None and not self.transport.is_closing():
-            self.transport.write(_http_response("408 Request Timeout", tr(
-                f"the request headers did not arrive within {self.header_timeout_s:g} s",
-                f"les en-têtes de la requête ne sont pas arrivés en {self.header_timeout_s:g} s",
+            self.transport.write(_http_response("408 Request Timeout", _t(
+                "the request headers did not arrive within {header_timeout_s:g} s",
+                header_timeout_s=self.header_timeout_s
             )))  # fmt: skip
             self.transport.close()
 

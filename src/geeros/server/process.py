@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.server.twin import (
     CONTROL_DT_S,
     LATE_THRESHOLD_S,
@@ -295,7 +296,10 @@ class TwinProcess:
                 waited += 0.2
                 if not self._proc.is_alive():
                     raise TwinError(
-                        f"the twin process ended at start (exit code {self._proc.exitcode})"
+                        _t(
+                            "the twin process ended at start (exit code {exitcode})",
+                            exitcode=self._proc.exitcode,
+                        )
                     ) from None
                 continue
             if msg[0] == "log":
@@ -304,7 +308,12 @@ class TwinProcess:
                 return msg[1], msg[2]
             elif msg[0] == "init_error":
                 raise msg[1]
-        raise TwinError(f"the twin process did not start within {START_TIMEOUT_S:.0f} s")
+        raise TwinError(
+            _t(
+                "the twin process did not start within {START_TIMEOUT_S:.0f} s",
+                START_TIMEOUT_S=START_TIMEOUT_S,
+            )
+        )
 
     def _read(self) -> None:
         while True:

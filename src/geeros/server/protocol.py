@@ -48,6 +48,7 @@ from typing import Any
 
 from geeros import robot
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.robot import (
     VREF_LIMIT_CMPS,
     VREF_SANITY_CMPS,
@@ -163,35 +164,51 @@ def robot_message(tick: Mapping[str, float]) -> dict[str, str]:
 
 def _number(key: str, value: object) -> float:
     if isinstance(value, bool) or value is None:
-        raise RobotMessageError(f"{key!r} must be a number, got {json.dumps(value)}")
+        raise RobotMessageError(
+            _t("{key!r} must be a number, got {value}", key=key, value=json.dumps(value))
+        )
     if isinstance(value, int | float):
         try:
             number = float(value)
         except OverflowError:  # a 400-digit integer: the program's float() raises too
             digits = len(str(abs(value)))  # JSON integers have at most 4,300 digits
             raise RobotMessageError(
-                f"{key!r} is an integer of {digits} digits, out of range"
+                _t("{key!r} is an integer of {digits} digits, out of range", key=key, digits=digits)
             ) from None
     elif isinstance(value, str):
         if len(value) > 64 or not _NUMBER_TEXT.fullmatch(value):
-            raise RobotMessageError(f"{key!r} must be a number, got the string {value[:40]!r}")
+            raise RobotMessageError(
+                _t("{key!r} must be a number, got the string {value!r}", key=key, value=value[:40])
+            )
         try:
             number = float(value)
         except ValueError:
             raise RobotMessageError(
-                f"{key!r} must be a number, got the string {value[:40]!r}"
+                _t("{key!r} must be a number, got the string {value!r}", key=key, value=value[:40])
             ) from None
     else:
-        raise RobotMessageError(f"{key!r} must be a number, got a {type(value).__name__}")
+        raise RobotMessageError(
+            _t(
+                "{key!r} must be a number, got a {value_type}",
+                key=key,
+                value_type=type(value).__name__,
+            )
+        )
     if not math.isfinite(number):
-        raise RobotMessageError(f"{key!r} must be finite, got {number}")
+        raise RobotMessageError(_t("{key!r} must be finite, got {number}", key=key, number=number))
     return number
 
 
 def _within(key: str, value: float, lo: float, hi: float) -> float:
     if not lo <= value <= hi:
         raise RobotMessageError(
-            f"{key!r} = {value:g} is outside the accepted range [{lo:g}, {hi:g}]"
+            _t(
+                "{key!r} = {value:g} is outside the accepted range [{lo:g}, {hi:g}]",
+                key=key,
+                value=value,
+                lo=lo,
+                hi=hi,
+            )
         )
     return value
 
@@ -202,7 +219,7 @@ def _clip(value: float, lo: float, hi: float) -> float:
 
 def _reject_constant(name: str) -> float:
     # json.loads would otherwise turn NaN, Infinity and -Infinity into floats.
-    raise RobotMessageError(f"non-finite number {name} in the message")
+    raise RobotMessageError(_t("non-finite number {name} in the message", name=name))
 
 
 def parse_robot_command(text: str | bytes) -> RobotCommand:
@@ -246,15 +263,23 @@ def decode_message(text: str | bytes) -> dict[str, Any]:
         program's ``json.loads`` raises before its timeout restart.
     """
     if len(text) > MAX_MESSAGE_BYTES:
-        raise RobotMessageError(f"message of {len(text)} bytes exceeds {MAX_MESSAGE_BYTES}")
+        raise RobotMessageError(
+            _t(
+                "message of {n_text} bytes exceeds {MAX_MESSAGE_BYTES}",
+                n_text=len(text),
+                MAX_MESSAGE_BYTES=MAX_MESSAGE_BYTES,
+            )
+        )
     try:
         data = json.loads(text, parse_constant=_reject_constant)
     except RobotMessageError:
         raise
     except (ValueError, UnicodeDecodeError, RecursionError) as exc:
-        raise RobotMessageError(f"message is not valid JSON: {exc}") from None
+        raise RobotMessageError(_t("message is not valid JSON: {exc}", exc=exc)) from None
     if not isinstance(data, dict):
-        raise RobotMessageError(f"message must be a JSON object, got a {type(data).__name__}")
+        raise RobotMessageError(
+            _t("message must be a JSON object, got a {data_type}", data_type=type(data).__name__)
+        )
     return data
 
 

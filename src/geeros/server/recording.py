@@ -22,6 +22,7 @@ import numpy as np
 
 from geeros.errors import GeerosInputError
 from geeros.fileio import AtomicFile
+from geeros.i18n import _t
 from geeros.sim.result import SIGNAL_UNITS
 
 
@@ -58,22 +59,35 @@ def load_recording(path: str | os.PathLike[str]) -> Recording:
             header = [h.split(" (")[0].strip() for h in next(reader, None) or []]
             if not header or header[0] not in ("t", "time"):
                 raise RecordingError(
-                    f"{path.name}: not a recording (the first column must be time 't')"
+                    _t(
+                        "{name}: not a recording (the first column must be time 't')",
+                        name=path.name,
+                    )
                 )
             rows = [[float(v) for v in row] for row in reader if row]
     except OSError as exc:
-        raise RecordingError(f"cannot read {path.name}: {exc.strerror}") from None
+        raise RecordingError(
+            _t("cannot read {name}: {strerror}", name=path.name, strerror=exc.strerror)
+        ) from None
     except ValueError as exc:
-        raise RecordingError(f"{path.name}: non-numeric value ({exc})") from None
+        raise RecordingError(
+            _t("{name}: non-numeric value ({exc})", name=path.name, exc=exc)
+        ) from None
     if not rows:
-        raise RecordingError(f"{path.name}: the recording has no rows")
+        raise RecordingError(_t("{name}: the recording has no rows", name=path.name))
     if any(len(r) != len(header) for r in rows):
-        raise RecordingError(f"{path.name}: rows do not all have {len(header)} columns")
+        raise RecordingError(
+            _t(
+                "{name}: rows do not all have {n_header} columns",
+                name=path.name,
+                n_header=len(header),
+            )
+        )
     data = np.asarray(rows, dtype=float)
     if not np.all(np.isfinite(data)):
-        raise RecordingError(f"{path.name}: the recording holds non-finite values")
+        raise RecordingError(_t("{name}: the recording holds non-finite values", name=path.name))
     if np.any(np.diff(data[:, 0]) < 0):
-        raise RecordingError(f"{path.name}: time is not increasing")
+        raise RecordingError(_t("{name}: time is not increasing", name=path.name))
     columns = ["t", *header[1:]]
     return Recording(columns, data, path)
 

@@ -30,6 +30,7 @@ from typing import Any
 from geeros import robot
 from geeros import validation as check
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.robot_programs import ALL_ACCEPTED_KEYS, DEFAULT_PROGRAM, PROGRAMS
 
 VERSION = 1
@@ -91,9 +92,22 @@ def _bool(obj: Mapping[str, Any], key: str) -> bool:
 def _str(obj: Mapping[str, Any], key: str, choices: tuple[str, ...] | None = None) -> str:
     value = obj.get(key)
     if not isinstance(value, str) or not value:
-        raise SchemaError(f"field {key!r} must be a non-empty string, got {_describe(value)}")
+        raise SchemaError(
+            _t(
+                "field {key!r} must be a non-empty string, got {value}",
+                key=key,
+                value=_describe(value),
+            )
+        )
     if choices is not None and value not in choices:
-        raise SchemaError(f"field {key!r} must be one of {', '.join(choices)}, got {value!r}")
+        raise SchemaError(
+            _t(
+                "field {key!r} must be one of {choices}, got {value!r}",
+                key=key,
+                choices=", ".join(choices),
+                value=value,
+            )
+        )
     return value
 
 
@@ -104,7 +118,13 @@ def _counter(obj: Mapping[str, Any], key: str) -> int:
 def _str_list(obj: Mapping[str, Any], key: str) -> list[str]:
     value = obj.get(key)
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise SchemaError(f"field {key!r} must be a list of strings, got {_describe(value)}")
+        raise SchemaError(
+            _t(
+                "field {key!r} must be a list of strings, got {value}",
+                key=key,
+                value=_describe(value),
+            )
+        )
     return value
 
 
@@ -120,7 +140,7 @@ def _describe(value: object) -> str:
 def _only(obj: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
     extra = sorted(set(obj) - {"v", "type", *allowed})
     if extra:
-        raise SchemaError(f"unknown field(s) {', '.join(map(repr, extra))}")
+        raise SchemaError(_t("unknown field(s) {repr}", repr=", ".join(map(repr, extra))))
 
 
 # ------------------------------------------------------------------ client -> server
@@ -162,7 +182,12 @@ def _gains(obj: Mapping[str, Any]) -> dict[str, Any]:
     _only(obj, GAIN_NAMES)
     args = {name: _finite(obj, name, *GAIN_RANGE) for name in GAIN_NAMES if name in obj}
     if not args:
-        raise SchemaError(f"a gains message needs at least one of {', '.join(GAIN_NAMES)}")
+        raise SchemaError(
+            _t(
+                "a gains message needs at least one of {GAIN_NAMES}",
+                GAIN_NAMES=", ".join(GAIN_NAMES),
+            )
+        )
     return args
 
 
@@ -176,10 +201,12 @@ def _ws_values(obj: Mapping[str, Any]) -> dict[str, Any]:
     _only(obj, ("values",))
     values = obj.get("values")
     if not isinstance(values, dict) or not values:
-        raise SchemaError(f"field 'values' must be a non-empty object, got {_describe(values)}")
+        raise SchemaError(
+            _t("field 'values' must be a non-empty object, got {values}", values=_describe(values))
+        )
     unknown = sorted(k for k in values if k not in ALL_ACCEPTED_KEYS)
     if unknown:
-        raise SchemaError(f"unknown program key(s) {', '.join(map(repr, unknown))}")
+        raise SchemaError(_t("unknown program key(s) {repr}", repr=", ".join(map(repr, unknown))))
     return {"values": {k: _finite(values, k) for k in values}}
 
 
@@ -197,8 +224,12 @@ def _replay(obj: Mapping[str, Any]) -> dict[str, Any]:
     path = _str(obj, "path")
     if len(path) > MAX_PATH_CHARS or not path.isprintable() or not _encodable(path):
         # NUL, control characters and lone surrogates name no file.
-        raise SchemaError(f"field 'path' must be a file name of at most {MAX_PATH_CHARS} "
-                          f"printable characters, got {_describe(path)}")  # fmt: skip
+        raise SchemaError(_t(
+            "field 'path' must be a file name of at most {MAX_PATH_CHARS} printable characters, "
+            "got {path}",
+            MAX_PATH_CHARS=MAX_PATH_CHARS,
+            path=_describe(path)
+        ))  # fmt: skip
     return {"path": path}
 
 
@@ -228,7 +259,7 @@ CLIENT_TYPES: dict[str, Callable[[Mapping[str, Any]], dict[str, Any]]] = {
 
 
 def _reject_constant(name: str) -> float:
-    raise SchemaError(f"non-finite number {name} in the message")
+    raise SchemaError(_t("non-finite number {name} in the message", name=name))
 
 
 #: Longest integer literal accepted (digits): every integer of the schema is far smaller,
@@ -239,8 +270,11 @@ MAX_INTEGER_DIGITS = 20
 def _parse_int(text: str) -> int:
     digits = len(text.lstrip("-"))
     if digits > MAX_INTEGER_DIGITS:
-        raise SchemaError(f"integer of {digits} digits in the message (at most "
-                          f"{MAX_INTEGER_DIGITS})")  # fmt: skip
+        raise SchemaError(_t(
+            "integer of {digits} digits in the message (at most {MAX_INTEGER_DIGITS})",
+            digits=digits,
+            MAX_INTEGER_DIGITS=MAX_INTEGER_DIGITS
+        ))  # fmt: skip
     return int(text)
 
 
@@ -250,20 +284,22 @@ def _envelope(text: str | bytes) -> tuple[dict[str, Any], str]:
     except SchemaError:
         raise
     except (ValueError, UnicodeDecodeError, RecursionError):
-        raise SchemaError("message is not valid JSON") from None
+        raise SchemaError(_t("message is not valid JSON")) from None
     return _check_envelope(obj)
 
 
 def _check_envelope(obj: object) -> tuple[dict[str, Any], str]:
     if not isinstance(obj, dict):
-        raise SchemaError(f"message must be a JSON object, got {_describe(obj)}")
+        raise SchemaError(_t("message must be a JSON object, got {obj}", obj=_describe(obj)))
     kind = obj.get("type")
     if not isinstance(kind, str):
-        raise SchemaError(f"field 'type' must be a string, got {_describe(kind)}")
+        raise SchemaError(_t("field 'type' must be a string, got {kind}", kind=_describe(kind)))
     if obj.get("v") != VERSION or isinstance(obj.get("v"), bool):
         # The error names the request only if it is one (the client echoes it back).
         request = kind if kind in CLIENT_TYPES else None
-        raise SchemaError(f"unsupported protocol version {_describe(obj.get('v'))}", request)
+        raise SchemaError(
+            _t("unsupported protocol version {obj}", obj=_describe(obj.get("v"))), request
+        )
     return obj, kind
 
 
@@ -279,11 +315,11 @@ def parse_client_message(text: str | bytes) -> ClientCommand:
     obj, kind = _envelope(text)
     checker = CLIENT_TYPES.get(kind)
     if checker is None:
-        raise SchemaError(f"unknown message type {kind[:40]!r}", None)
+        raise SchemaError(_t("unknown message type {kind!r}", kind=kind[:40]), None)
     try:
         return ClientCommand(kind, checker(obj))
     except SchemaError as exc:
-        raise SchemaError(f"{kind}: {exc}", kind) from None
+        raise SchemaError(_t("{kind}: {exc}", kind=kind, exc=exc), kind) from None
 
 
 # ------------------------------------------------------------------ server -> client
@@ -345,7 +381,7 @@ def _validate_hello(obj: Mapping[str, Any]) -> None:
     _only(obj, ("server", "version", "controllers", "presets", "scenarios", "controller",
                 "preset", "programs", "program", "geometry", "yaw_sign"))  # fmt: skip
     if obj.get("server") != "geeros":
-        raise SchemaError("field 'server' must be \"geeros\"")
+        raise SchemaError(_t("field 'server' must be \"geeros\""))
     for key in ("version", "controller", "preset"):
         _str(obj, key)
     for key in ("controllers", "presets", "scenarios", "programs"):
@@ -353,11 +389,11 @@ def _validate_hello(obj: Mapping[str, Any]) -> None:
     _str(obj, "program", tuple(PROGRAMS))
     geometry = obj.get("geometry")
     if not isinstance(geometry, dict) or set(geometry) != {"W", "R"}:
-        raise SchemaError("field 'geometry' must be an object with W and R")
+        raise SchemaError(_t("field 'geometry' must be an object with W and R"))
     _finite(geometry, "W", 0.0)
     _finite(geometry, "R", 0.0)
     if obj.get("yaw_sign") not in (1, -1, 1.0, -1.0):
-        raise SchemaError("field 'yaw_sign' must be 1 or -1")
+        raise SchemaError(_t("field 'yaw_sign' must be 1 or -1"))
 
 
 def _validate_state(obj: Mapping[str, Any]) -> None:
@@ -367,7 +403,7 @@ def _validate_state(obj: Mapping[str, Any]) -> None:
     values = obj.get("values")
     sent = {k.key for k in PROGRAMS[obj["program"]].sent}
     if not isinstance(values, dict) or not set(values) <= sent:
-        raise SchemaError("field 'values' must hold the program's /ws keys")
+        raise SchemaError(_t("field 'values' must hold the program's /ws keys"))
     for key in values:
         _finite(values, key)
     for key in STATE_NUMBER_FIELDS:
@@ -378,7 +414,12 @@ def _validate_state(obj: Mapping[str, Any]) -> None:
         _counter(obj, key)
     gains = obj.get("gains")
     if not isinstance(gains, dict) or set(gains) != set(GAIN_NAMES):
-        raise SchemaError(f"field 'gains' must be an object with {', '.join(GAIN_NAMES)}")
+        raise SchemaError(
+            _t(
+                "field 'gains' must be an object with {GAIN_NAMES}",
+                GAIN_NAMES=", ".join(GAIN_NAMES),
+            )
+        )
     for name in GAIN_NAMES:
         _finite(gains, name)
     _str(obj, "controller")
@@ -389,7 +430,7 @@ def _validate_ack(obj: Mapping[str, Any]) -> None:
     _only(obj, ("request", "detail"))
     _str(obj, "request")
     if "detail" in obj and not isinstance(obj["detail"], dict):
-        raise SchemaError("field 'detail' must be an object")
+        raise SchemaError(_t("field 'detail' must be an object"))
 
 
 def _validate_error(obj: Mapping[str, Any]) -> None:
@@ -430,11 +471,11 @@ def validate_server_message(obj: object) -> dict[str, Any]:
     msg, kind = _check_envelope(obj)
     checker = SERVER_TYPES.get(kind)
     if checker is None:
-        raise SchemaError(f"unknown server message type {kind[:40]!r}")
+        raise SchemaError(_t("unknown server message type {kind!r}", kind=kind[:40]))
     try:
         checker(msg)
     except SchemaError as exc:
-        raise SchemaError(f"{kind}: {exc}", kind) from None
+        raise SchemaError(_t("{kind}: {exc}", kind=kind, exc=exc), kind) from None
     return msg
 
 

@@ -40,7 +40,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.robot import COMMAND_TIMEOUT_S, CONTROL_PERIOD_S, MULTIPLIERS
 from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS
 from geeros.server.programs.balance import BalanceProgram
@@ -482,7 +482,9 @@ class Twin:
     def _do_gains(self, **gains: float) -> dict[str, Any]:
         unknown = set(gains) - set(GAIN_NAMES)
         if unknown:
-            raise TwinError(f"unknown gain multiplier(s) {', '.join(sorted(unknown))}")
+            raise TwinError(
+                _t("unknown gain multiplier(s) {unknown}", unknown=", ".join(sorted(unknown)))
+            )
         self._gains.update({k: float(v) for k, v in gains.items()})
         self._core.set_gain_multipliers(**self._gains)
         return {"gains": dict(self._gains)}
@@ -494,10 +496,12 @@ class Twin:
         dt = float(getattr(core, "control_dt", self.dt))
         if self._thread is not None and abs(dt - self.dt) > 1e-12:
             raise TwinError(
-                tr(f"the new set-up's control period {dt} s differs from the running loop's "
-                   f"{self.dt} s; restart geeros serve with it",
-                   f"la période de commande du nouveau montage, {dt} s, diffère de celle de la "
-                   f"boucle en cours, {self.dt} s ; relancez geeros serve avec lui")
+                _t(
+                    "the new set-up's control period {dt} s differs from the running loop's "
+                    "{dt2} s; restart geeros serve with it",
+                    dt=dt,
+                    dt2=self.dt
+                )
             )  # fmt: skip
         self.dt = dt
         self._leave_replay()
@@ -521,11 +525,13 @@ class Twin:
             return {"path": str(self._recorder.path), "recording": True}
         if action == "stop":
             if self._recorder is None:
-                raise TwinError("no recording in progress")
+                raise TwinError(_t("no recording in progress"))
             rows = self._recorder.rows
             path = self._finish_recording()
             return {"path": str(path), "rows": rows, "recording": False}
-        raise TwinError(f"record action must be 'start' or 'stop', got {action!r}")
+        raise TwinError(
+            _t("record action must be 'start' or 'stop', got {action!r}", action=action)
+        )
 
     def _do_replay(self, recording: Recording) -> dict[str, Any]:
         self._leave_replay()
@@ -721,8 +727,11 @@ def make_core(settings: TwinSettings) -> TwinCore:
     """
     if settings.program not in PROGRAMS:
         raise TwinError(
-            tr(f"unknown program {settings.program!r}; programs: {', '.join(PROGRAMS)}",
-               f"programme inconnu {settings.program!r} ; programmes : {', '.join(PROGRAMS)}")
+            _t(
+                "unknown program {program!r}; programs: {PROGRAMS}",
+                program=settings.program,
+                PROGRAMS=', '.join(PROGRAMS)
+            )
         )  # fmt: skip
     if settings.program == DEFAULT_PROGRAM:
         return SimulationCore(settings)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.robot import (  # the robot's constants (PWM_FULL_SCALE re-exported)
     BATTERY_DEFAULT_V,
     BATTERY_FLOOR_V,
@@ -71,13 +72,22 @@ class ActuatorConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise GeerosInputError(
-                    f"actuators.{name} = {value!r} must be a positive number (V)"
+                    _t(
+                        "actuators.{name} = {value!r} must be a positive number (V)",
+                        name=name,
+                        value=value,
+                    )
                 )
         if not (np.isfinite(self.discharge) and self.discharge >= 0):
-            raise GeerosInputError(f"actuators.discharge = {self.discharge!r} must be >= 0 (V/s)")
+            raise GeerosInputError(
+                _t(
+                    "actuators.discharge = {discharge!r} must be >= 0 (V/s)",
+                    discharge=self.discharge,
+                )
+            )
         b = self.battery_read_s
         if b is not None and not (np.isfinite(b) and b > 0):
-            raise GeerosInputError(f"actuators.battery_read_s = {b!r} must be > 0 s")
+            raise GeerosInputError(_t("actuators.battery_read_s = {b!r} must be > 0 s", b=b))
 
     @classmethod
     def ideal(cls) -> ActuatorConfig:

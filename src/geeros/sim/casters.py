@@ -36,6 +36,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 
 #: Rolling resistance coefficient of wheels and balls (force / weight): an assumption.
@@ -72,7 +73,10 @@ class CasterPlant:
                  rolling_resistance: float = ROLLING_RESISTANCE) -> None:  # fmt: skip
         if not (math.isfinite(rolling_resistance) and rolling_resistance >= 0):
             raise GeerosInputError(
-                f"rolling_resistance = {rolling_resistance!r} must be a number >= 0"
+                _t(
+                    "rolling_resistance = {rolling_resistance!r} must be a number >= 0",
+                    rolling_resistance=rolling_resistance,
+                )
             )
         p = params
         self.R, self.W, self.dt = p.R, p.W, float(dt)

@@ -50,6 +50,7 @@ import numpy as np
 
 from geeros import validation as check
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.params import PARAMETER_NAMES
 
 _IX = {name: k for k, name in enumerate(PARAMETER_NAMES)}
@@ -96,7 +97,12 @@ class Push:
             _finite(self.height_m, "push.height_m", 0.0)
         _finite(self.lateral_offset_m, "push.lateral_offset_m")
         if self.direction not in ("forward", "back"):
-            raise GeerosInputError(f"push.direction = {self.direction!r}; use 'forward' or 'back'")
+            raise GeerosInputError(
+                _t(
+                    "push.direction = {direction!r}; use 'forward' or 'back'",
+                    direction=self.direction,
+                )
+            )
 
     def overlap(self, t0: float, t1: float) -> float:
         """Fraction of ``[t0, t1]`` during which the push acts.

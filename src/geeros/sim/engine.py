@@ -67,7 +67,7 @@ from geeros import validation as check
 from geeros.control.estimators import make_estimator
 from geeros.control.program import ControlProgram, ProgramConstants
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.model import ckernels
 from geeros.model.numeric import (
     IX,
@@ -235,41 +235,61 @@ class SimConfig:
         check.integer(self.seed, "seed", low=0)
         check.string(self.name, "name")
         if self.fast not in ("auto", True, False):
-            check.fail("fast", f"fast = {self.fast!r} must be 'auto', True or False")
+            check.fail("fast", _t("fast = {fast!r} must be 'auto', True or False", fast=self.fast))
         if isinstance(self.record, Mapping):
             object.__setattr__(self, "record", Record(**self.record))
         if not isinstance(self.record, Record):
-            check.fail("record", f"record = {self.record!r} must be a Record")
+            check.fail("record", _t("record = {record!r} must be a Record", record=self.record))
         if self.max_memory is not None:
             check.number(self.max_memory, "max_memory", low=0.0, low_open=True, unit="bytes")
         for key, cls in (("pushes", Push), ("payloads", Payload)):
             items = getattr(self, key)
             if isinstance(items, str | bytes) or not isinstance(items, Sequence):
-                check.fail(key, f"{key} must be a sequence of {cls.__name__}, got "
-                                f"{type(items).__name__}")  # fmt: skip
+                check.fail(key, _t(
+                    "{key} must be a sequence of {cls}, got {items_type}",
+                    key=key,
+                    cls=cls.__name__,
+                    items_type=type(items).__name__
+                ))  # fmt: skip
             bad = next((x for x in items if not isinstance(x, cls)), None)
             if bad is not None:
-                check.fail(key, f"{key} must hold {cls.__name__} objects, got "
-                                f"{type(bad).__name__}")  # fmt: skip
+                check.fail(key, _t(
+                    "{key} must hold {cls} objects, got {bad_type}",
+                    key=key,
+                    cls=cls.__name__,
+                    bad_type=type(bad).__name__
+                ))  # fmt: skip
         kinds: tuple[tuple[str, type], ...] = (
             ("sensors", SensorConfig), ("actuators", ActuatorConfig),
             ("program_constants", ProgramConstants),
         )  # fmt: skip
         for key, kind in kinds:
             if not isinstance(getattr(self, key), kind):
-                check.fail(key, f"{key} must be a {kind.__name__}, got "
-                                f"{type(getattr(self, key)).__name__}")  # fmt: skip
+                check.fail(key, _t(
+                    "{key} must be a {kind}, got {self_type}",
+                    key=key,
+                    kind=kind.__name__,
+                    self_type=type(getattr(self, key)).__name__
+                ))  # fmt: skip
         for key in ("speed", "yaw_rate"):  # a Profile, or any callable of t (Python engine)
             if not (isinstance(getattr(self, key), Profile) or callable(getattr(self, key))):
-                check.fail(key, f"{key} must be a Profile or a function of t, got "
-                                f"{type(getattr(self, key)).__name__}")  # fmt: skip
+                check.fail(key, _t(
+                    "{key} must be a Profile or a function of t, got {self_type}",
+                    key=key,
+                    self_type=type(getattr(self, key)).__name__
+                ))  # fmt: skip
         if not isinstance(self.multipliers, Mapping):
-            check.fail("multipliers", "multipliers must be a mapping of name to number, got "
-                                      f"{type(self.multipliers).__name__}")  # fmt: skip
+            check.fail("multipliers", _t(
+                "multipliers must be a mapping of name to number, got {multipliers_type}",
+                multipliers_type=type(self.multipliers).__name__
+            ))  # fmt: skip
         for key in ("controller_options", "estimator_options"):
             if not isinstance(getattr(self, key), Mapping):
-                check.fail(key, f"{key} must be a mapping, got "
-                                f"{type(getattr(self, key)).__name__}")  # fmt: skip
+                check.fail(key, _t(
+                    "{key} must be a mapping, got {self_type}",
+                    key=key,
+                    self_type=type(getattr(self, key)).__name__
+                ))  # fmt: skip
         _check_params_x0_controller(self)
         _timing(self)
         limits.check_counts(self)
@@ -291,7 +311,12 @@ class SimConfig:
         if unknown:
             known = ", ".join(f.name for f in fields(self))
             check.fail(
-                unknown[0], f"unknown SimConfig field(s) {', '.join(unknown)}; known: {known}"
+                unknown[0],
+                _t(
+                    "unknown SimConfig field(s) {unknown}; known: {known}",
+                    unknown=", ".join(unknown),
+                    known=known,
+                ),
             )
         return replace(self, **changes)
 
@@ -306,11 +331,14 @@ class SimConfig:
             counts.add(int(np.shape(self.x0)[0]))
         if len(counts) > 1:
             raise GeerosInputError(
-                f"inconsistent batch sizes from n, params and x0: {sorted(counts)}"
+                _t(
+                    "inconsistent batch sizes from n, params and x0: {counts}",
+                    counts=sorted(counts),
+                )
             )
         n = counts.pop() if counts else 1
         if n < 1:
-            raise GeerosInputError(f"the batch needs at least one robot, got n = {n}")
+            raise GeerosInputError(_t("the batch needs at least one robot, got n = {n}", n=n))
         return n
 
 
@@ -390,38 +418,54 @@ def _check_params_x0_controller(c: SimConfig) -> None:
     p = c.params
     if not isinstance(p, ParameterSet):
         if isinstance(p, str | bytes) or not isinstance(p, Sequence) or len(p) == 0:
-            check.fail("params", "params must be a ParameterSet or a non-empty sequence of "
-                                 f"them, got {type(p).__name__}")  # fmt: skip
+            check.fail("params", _t(
+                "params must be a ParameterSet or a non-empty sequence of them, got {p_type}",
+                p_type=type(p).__name__
+            ))  # fmt: skip
         bad = next((q for q in p if not isinstance(q, ParameterSet)), None)
         if bad is not None:
-            check.fail("params", f"params must hold ParameterSet objects, got "
-                                 f"{type(bad).__name__}")  # fmt: skip
+            check.fail("params", _t(
+                "params must hold ParameterSet objects, got {bad_type}",
+                bad_type=type(bad).__name__
+            ))  # fmt: skip
     if c.x0 is not None:
         n_x = 10 if c.variant == "inductance" else 8
         x0 = check.array(c.x0, "x0")
         if x0.ndim not in (1, 2) or x0.shape[-1] != n_x:
-            check.fail("x0", f"x0 must have shape ({n_x},) or (N, {n_x}) for the {c.variant} "
-                             f"variant, got {x0.shape}")  # fmt: skip
+            check.fail("x0", _t(
+                "x0 must have shape ({n_x},) or (N, {n_x}) for the {variant} variant, got {shape}",
+                n_x=n_x,
+                variant=c.variant,
+                shape=x0.shape
+            ))  # fmt: skip
     ctrl = c.controller
     if isinstance(ctrl, str):
         from geeros.control.controllers import CONTROLLERS
 
         check.choice(ctrl, "controller", CONTROLLERS)
     elif not all(callable(getattr(ctrl, m, None)) for m in ("reset", "step")):
-        check.fail("controller", "controller must be 'stock', 'lqr', 'place' or an object "
-                                 "with reset(n) and step(meas, ref, dt), got "
-                                 f"{type(ctrl).__name__}")  # fmt: skip
+        check.fail("controller", _t(
+            "controller must be 'stock', 'lqr', 'place' or an object with reset(n) and "
+            "step(meas, ref, dt), got {ctrl_type}",
+            ctrl_type=type(ctrl).__name__
+        ))  # fmt: skip
 
 
 def _timing(c: SimConfig) -> tuple[int, int]:
     """Physics steps per control period and ticks of ``c``, refused when they do not fit."""
     nsub = round(c.control_dt / c.physics_dt)
     if nsub < 1 or abs(nsub * c.physics_dt - c.control_dt) > 1e-9 * c.control_dt:
-        check.fail("control_dt", f"control_dt = {c.control_dt} must be a whole multiple of "
-                                 f"physics_dt = {c.physics_dt}")  # fmt: skip
+        check.fail("control_dt", _t(
+            "control_dt = {control_dt} must be a whole multiple of physics_dt = {physics_dt}",
+            control_dt=c.control_dt,
+            physics_dt=c.physics_dt
+        ))  # fmt: skip
     if c.delay + c.jitter >= c.control_dt:
-        check.fail("delay", f"delay + jitter = {c.delay + c.jitter} s must be shorter than "
-                            f"the control period {c.control_dt} s")  # fmt: skip
+        check.fail("delay", _t(
+            "delay + jitter = {value} s must be shorter than the control period {control_dt} s",
+            value=c.delay + c.jitter,
+            control_dt=c.control_dt
+        ))  # fmt: skip
     return nsub, round(c.duration / c.control_dt)
 
 
@@ -461,7 +505,12 @@ class Simulation:
         x0 = np.zeros(self.n_x) if config.x0 is None else np.asarray(config.x0, float)
         if x0.shape[-1] != self.n_x or x0.ndim > 2:
             raise GeerosInputError(
-                f"x0 must have {self.n_x} states ({config.variant}), got shape {x0.shape}"
+                _t(
+                    "x0 must have {n_x} states ({variant}), got shape {shape}",
+                    n_x=self.n_x,
+                    variant=config.variant,
+                    shape=x0.shape,
+                )
             )
         self.x0 = np.ascontiguousarray(np.broadcast_to(x0, (n, self.n_x)), dtype=float)
         self._kernels = _TickKernels(self.model, n)
@@ -482,7 +531,7 @@ class Simulation:
         else:
             if c.controller_options:
                 raise GeerosInputError(
-                    "controller_options apply only to a controller given by name"
+                    _t("controller_options apply only to a controller given by name")
                 )
             ctrl = c.controller
         est = make_estimator(c.estimator, self.params_list, c.control_dt, **c.estimator_options)
@@ -579,27 +628,29 @@ class Simulation:
         """
         if self._sensed is not None:
             raise GeerosInputError(
-                tr("place() between sense() and step() is refused: the tick is already "
-                   "measured; call it after step()",
-                   "place() entre sense() et step() est refusé : le pas est déjà mesuré ; "
-                   "l'appeler après step()")
+                _t(
+                    "place() between sense() and step() is refused: the tick is already "
+                    "measured; call it after step()"
+                )
             )  # fmt: skip
         m = np.asarray(mask, dtype=bool)
         if m.shape != (self.n,):
             raise GeerosInputError(
-                tr(f"mask must have shape ({self.n},), got {m.shape}",
-                   f"mask doit être de forme ({self.n},), reçu {m.shape}")
+                _t("mask must have shape ({n},), got {shape}", n=self.n, shape=m.shape)
             )  # fmt: skip
         xs = np.asarray(x, dtype=float)
         if xs.shape not in ((self.n_x,), (self.n, self.n_x)):
             raise GeerosInputError(
-                tr(f"x must have shape ({self.n_x},) or ({self.n}, {self.n_x}), got {xs.shape}",
-                   f"x doit être de forme ({self.n_x},) ou ({self.n}, {self.n_x}), "
-                   f"reçu {xs.shape}")
+                _t(
+                    "x must have shape ({n_x},) or ({n}, {n_x}), got {shape}",
+                    n_x=self.n_x,
+                    n=self.n,
+                    shape=xs.shape
+                )
             )  # fmt: skip
         xs = np.broadcast_to(xs, (self.n, self.n_x))
         if not np.isfinite(xs[m]).all():
-            raise GeerosInputError(tr("x must be finite", "x doit être fini"))
+            raise GeerosInputError(_t("x must be finite"))
         if not m.any():
             return
         self.x[m] = xs[m]
@@ -622,9 +673,11 @@ class Simulation:
         """
         for value in (vxref_mps, xiref_radps):
             if isinstance(value, bool) or not isinstance(value, int | float | np.number):
-                raise GeerosInputError(f"set-points must be finite numbers, got {value!r:.40}")
+                raise GeerosInputError(
+                    _t("set-points must be finite numbers, got {value!r:.40}", value=value)
+                )
         if not (math.isfinite(vxref_mps) and math.isfinite(xiref_radps)):
-            raise GeerosInputError("set-points must be finite numbers")
+            raise GeerosInputError(_t("set-points must be finite numbers"))
         if self._commands is None:
             timeout = self.config.command_timeout
             self._commands = CommandTimeout(timeout if timeout is not None else math.inf)
@@ -711,26 +764,30 @@ class Simulation:
             arr = np.array(u, dtype=np.float64)
         except (TypeError, ValueError) as exc:
             raise GeerosInputError(
-                tr(f"u must be numbers (V_RD, V_RG in V): {exc}",
-                   f"u doit contenir des nombres (V_RD, V_RG en V) : {exc}")
+                _t("u must be numbers (V_RD, V_RG in V): {exc}", exc=exc)
             ) from None  # fmt: skip
         if arr.shape == (2,):
             arr = np.broadcast_to(arr, (self.n, 2)).copy()
         if arr.shape != (self.n, 2):
             raise GeerosInputError(
-                tr(f"u must have shape ({self.n}, 2) or (2,) (V_RD, V_RG per robot, V), "
-                   f"got {arr.shape}",
-                   f"u doit être de forme ({self.n}, 2) ou (2,) (V_RD, V_RG par robot, V), "
-                   f"reçu {arr.shape}")
+                _t(
+                    "u must have shape ({n}, 2) or (2,) (V_RD, V_RG per robot, V), got {shape}",
+                    n=self.n,
+                    shape=arr.shape
+                )
             )  # fmt: skip
         bad = ~np.isfinite(arr)
         if bad.any():
             i, j = np.argwhere(bad)[0]
             which = ("V_RD", "V_RG")[j]
             raise GeerosInputError(
-                tr(f"u[{i}, {j}] ({which} of robot {i}) = {arr[i, j]} is not a finite voltage",
-                   f"u[{i}, {j}] ({which} du robot {i}) = {arr[i, j]} n'est pas une tension "
-                   "finie")
+                _t(
+                    "u[{i}, {j}] ({which} of robot {i}) = {arr} is not a finite voltage",
+                    i=i,
+                    j=j,
+                    which=which,
+                    arr=arr[i, j]
+                )
             )  # fmt: skip
         return arr
 
@@ -1079,14 +1136,17 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         to_config = getattr(config, "to_config", None)
         if to_config is None:
             raise GeerosInputError(
-                f"simulate() needs a SimConfig or a Scenario, got {type(config).__name__}"
+                _t(
+                    "simulate() needs a SimConfig or a Scenario, got {config_type}",
+                    config_type=type(config).__name__,
+                )
             )
         config = to_config()
     if n is not None:
         config = config.with_overrides(n=n)
     mode = config.fast if fast is None else fast
     if mode not in ("auto", True, False):
-        raise GeerosInputError(f"fast = {mode!r}: use 'auto', True or False")
+        raise GeerosInputError(_t("fast = {mode!r}: use 'auto', True or False", mode=mode))
     why = fastloop.supports(config) if mode is not False else None
     # duration and memory (of the engine that will run it), before anything is allocated
     limits.check_run(config, compiled=bool(why))
@@ -1094,7 +1154,7 @@ def simulate(config: SimConfig | Any, n: int | None = None,
         if why:
             return fastloop.run(Simulation(config), progress=progress)
         if mode is True:
-            raise GeerosInputError(f"fast=True: {why.reason}")
+            raise GeerosInputError(_t("fast=True: {reason}", reason=why.reason))
     sim = Simulation(config)
     K = sim.n_ticks + 1
     first = sim.step()

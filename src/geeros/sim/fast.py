@@ -53,6 +53,7 @@ from geeros.control.program import (
     START_MODES,
 )
 from geeros.errors import UnsupportedConfigError
+from geeros.i18n import _t
 from geeros.model import ckernels
 from geeros.params import PARAMETER_NAMES
 from geeros.sim import noise
@@ -312,7 +313,9 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     c = sim.config
     why = supports(c)
     if not why:
-        raise UnsupportedConfigError(f"the fast path cannot run this configuration: {why.reason}")
+        raise UnsupportedConfigError(
+            _t("the fast path cannot run this configuration: {reason}", reason=why.reason)
+        )
     N, nx = sim.n, sim.n_x
     K = sim.n_ticks + 1
     T = c.control_dt
@@ -320,7 +323,9 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     ctrl: Any = sim.program.controller
     est, sens = sim.program.estimator, sim.sensors
     if not isinstance(est, ComplementaryFilter):
-        raise UnsupportedConfigError(f"the fast path cannot run the {est.name} estimator")
+        raise UnsupportedConfigError(
+            _t("the fast path cannot run the {name} estimator", name=est.name)
+        )
     # Gains and multipliers.
     mult = np.column_stack([ctrl.mult[k] for k in spec.MULTIPLIERS])
     if isinstance(ctrl, StockController):

@@ -35,7 +35,7 @@ import math
 from typing import Any
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 #: Longest simulated time of one run, s (scenario files, ``--duration``, ``SimConfig``).
 MAX_DURATION_S = 3600.0
@@ -133,17 +133,18 @@ def check_memory(config: Any, n: int | None = None, compiled: bool | None = None
         robots, samples = recorded_shape(config, n, use_c)
         mib, cap_mib = need / 2**20, cap / 2**20
         raise GeerosInputError(
-            tr(f"this run needs about {mib:,.0f} MiB ({robots} robots x {samples} samples x "
-               f"{recorded_signals(config, use_c)} signals), over the limit of {cap_mib:,.0f} MiB: "
-               "shorten it, run fewer robots at once (a study runs them in chunks), or lift "
-               "the limit with --max-memory MB, [limits] max_memory_mb in the scenario, or "
-               "SimConfig(max_memory=bytes)",
-               f"cette simulation demande environ {mib:,.0f} Mio ({robots} robots x {samples} "
-               f"échantillons x {recorded_signals(config, use_c)} signaux), au-delà de la "
-               f"limite de {cap_mib:,.0f} Mio : raccourcissez-la, simulez moins de robots à la "
-               "fois (une étude les groupe par paquets), ou relevez la limite avec "
-               "--max-memory Mo, [limits] max_memory_mb dans le scénario, ou "
-               "SimConfig(max_memory=octets)")
+            _t(
+                "this run needs about {mib:,.0f} MiB ({robots} robots x {samples} samples x "
+                "{config} signals), over the limit of {cap_mib:,.0f} MiB: shorten it, run fewer "
+                "robots at once (a study runs them in chunks), or lift the limit with "
+                "--max-memory MB, [limits] max_memory_mb in the scenario, or "
+                "SimConfig(max_memory=bytes)",
+                mib=mib,
+                robots=robots,
+                samples=samples,
+                config=recorded_signals(config, use_c),
+                cap_mib=cap_mib
+            )
         )  # fmt: skip
     return need
 
@@ -154,10 +155,12 @@ def check_run(config: Any, n: int | None = None, compiled: bool | None = None) -
     and the memory (:func:`check_memory`). Returns the memory estimate, bytes."""
     if config.duration > MAX_DURATION_S:
         raise GeerosInputError(
-            tr(f"duration = {config.duration:g} s: a run lasts at most {MAX_DURATION_S:g} s "
-               "(split a longer one)",
-               f"duration = {config.duration:g} s : une simulation dure au plus "
-               f"{MAX_DURATION_S:g} s (découpez-en une plus longue)")
+            _t(
+                "duration = {duration:g} s: a run lasts at most {MAX_DURATION_S:g} s (split a "
+                "longer one)",
+                duration=config.duration,
+                MAX_DURATION_S=MAX_DURATION_S
+            )
         )  # fmt: skip
     return check_memory(config, n, compiled)
 
@@ -168,14 +171,21 @@ def check_counts(config: Any) -> None:
     for key, items in (("pushes", config.pushes), ("payloads", config.payloads)):
         if len(items) > MAX_DISTURBANCES:
             raise GeerosInputError(
-                tr(f"{key}: {len(items)} given, at most {MAX_DISTURBANCES} per run",
-                   f"{key} : {len(items)} donnés, au plus {MAX_DISTURBANCES} par simulation")
+                _t(
+                    "{key}: {n_items} given, at most {MAX_DISTURBANCES} per run",
+                    key=key,
+                    n_items=len(items),
+                    MAX_DISTURBANCES=MAX_DISTURBANCES
+                )
             )  # fmt: skip
     nsub = config.control_dt / config.physics_dt
     if math.isfinite(nsub) and nsub > MAX_SUBSTEPS * (1 + 1e-9):
         raise GeerosInputError(
-            tr(f"physics_dt = {config.physics_dt:g} s gives {nsub:.0f} physics steps per control "
-               f"period, at most {MAX_SUBSTEPS}",
-               f"physics_dt = {config.physics_dt:g} s donne {nsub:.0f} pas physiques par période "
-               f"de commande, au plus {MAX_SUBSTEPS}")
+            _t(
+                "physics_dt = {physics_dt:g} s gives {nsub:.0f} physics steps per control "
+                "period, at most {MAX_SUBSTEPS}",
+                physics_dt=config.physics_dt,
+                nsub=nsub,
+                MAX_SUBSTEPS=MAX_SUBSTEPS
+            )
         )  # fmt: skip

@@ -51,7 +51,7 @@ import numpy as np
 import scipy.linalg
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 
 #: The program's PI-form gains, in the order used here.
 GAIN_NAMES = ("Kpvx", "Kivx", "Kpomega", "Kiomega", "Kpxi", "Kixi")
@@ -179,7 +179,11 @@ class DigitalLoop:
         """
         if name not in MULTIPLIER_NAMES:
             raise GeerosInputError(
-                f"unknown multiplier {name!r}; use {', '.join(MULTIPLIER_NAMES)}"
+                _t(
+                    "unknown multiplier {name!r}; use {MULTIPLIER_NAMES}",
+                    name=name,
+                    MULTIPLIER_NAMES=", ".join(MULTIPLIER_NAMES),
+                )
             )
         if not self.stable:
             return (math.nan, math.nan)
@@ -271,7 +275,11 @@ def digital_loop(config: Any, gains: Mapping[str, float] | None = None,
         for k, v in source.items():
             if k not in MULTIPLIER_NAMES:
                 raise GeerosInputError(
-                    f"unknown multiplier {k!r}; use {', '.join(MULTIPLIER_NAMES)}"
+                    _t(
+                        "unknown multiplier {k!r}; use {MULTIPLIER_NAMES}",
+                        k=k,
+                        MULTIPLIER_NAMES=", ".join(MULTIPLIER_NAMES),
+                    )
                 )
             m[k] = float(np.asarray(v, float).reshape(-1)[0])
     return b.build(m)
@@ -290,8 +298,11 @@ class _Builder:
         c = config
         nsub, _ = _timing(c)
         if c.estimator != "complementary":
-            raise GeerosInputError("the linear loop models the program's complementary filter "
-                                   f"only, not the {c.estimator!r} estimator")  # fmt: skip
+            raise GeerosInputError(_t(
+                "the linear loop models the program's complementary filter only, not the "
+                "{estimator!r} estimator",
+                estimator=c.estimator
+            ))  # fmt: skip
         if params is None:
             params = c.params if isinstance(c.params, ParameterSet) else next(iter(c.params))
         self.params = params
@@ -305,11 +316,15 @@ class _Builder:
                 fn = design.lqr if ctrl == "lqr" else design.place
                 gains = fn(params, dt=c.control_dt, **c.controller_options).pi_form()
             else:
-                raise GeerosInputError("give the gains of a custom controller (PI form)")
+                raise GeerosInputError(_t("give the gains of a custom controller (PI form)"))
         unknown = set(gains) - set(GAIN_NAMES)
         if unknown:
             raise GeerosInputError(
-                f"unknown gain(s) {sorted(unknown)}; use {', '.join(GAIN_NAMES)}"
+                _t(
+                    "unknown gain(s) {unknown}; use {GAIN_NAMES}",
+                    unknown=sorted(unknown),
+                    GAIN_NAMES=", ".join(GAIN_NAMES),
+                )
             )
         self.gains = {k: float(gains.get(k, STOCK_GAINS[k])) for k in GAIN_NAMES}
         self.config = c
@@ -340,12 +355,11 @@ class _Builder:
         self.g = params.g
         if self.sensors.accel_contamination and self.g <= 0.0:
             raise GeerosInputError(
-                tr("parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
-                   "undefined without gravity; use g > 0, or sensors without accelerometer "
-                   "contamination (accel_contamination = false, or ideal)",
-                   "paramètre g = 0 : l'accéléromètre mesure en g (thetames = -f / g), "
-                   "indéfini sans pesanteur ; utilisez g > 0, ou des capteurs sans "
-                   "contamination de l'accéléromètre (accel_contamination = false, ou idéaux)")
+                _t(
+                    "parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
+                    "undefined without gravity; use g > 0, or sensors without accelerometer "
+                    "contamination (accel_contamination = false, or ideal)"
+                )
             )  # fmt: skip
         self.alpha = 1.0 - math.exp(-2.0 * math.pi * sc.lowpass_hz * self.T)
         pc = c.program_constants
@@ -482,16 +496,16 @@ class _Builder:
         Phi, _ = self._step(np.eye(n), m)
         if not np.all(np.isfinite(Phi)):
             raise GeerosInputError(
-                tr("the simulated loop's linear map is not finite with these parameters and "
-                   "gains (numerically singular)",
-                   "l'application linéaire de la boucle simulée n'est pas finie avec ces "
-                   "paramètres et ces gains (numériquement singulière)")
+                _t(
+                    "the simulated loop's linear map is not finite with these parameters and "
+                    "gains (numerically singular)"
+                )
             )  # fmt: skip
         return DigitalLoop(Phi, self.states, self.T, dict(self.gains), dict(m), self)
 
     def margins(self, loop: DigitalLoop, which: str) -> LoopMargins:
         if which not in ("V_x", "V_psi"):
-            raise GeerosInputError(f"loop must be 'V_x' or 'V_psi', got {which!r}")
+            raise GeerosInputError(_t("loop must be 'V_x' or 'V_psi', got {which!r}", which=which))
         n = len(self.states)
         Z = np.hstack([np.eye(n), np.zeros((n, 1))])
         w = np.zeros(n + 1)

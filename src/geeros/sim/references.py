@@ -30,6 +30,7 @@ import numpy as np
 from geeros import robot
 from geeros import validation as check
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 
 #: Scale from scenario speed units (cm/s) to the model's m/s (:mod:`geeros.robot`).
 SPEED_SCALE = robot.M_PER_CM
@@ -88,12 +89,14 @@ class Profile:
                 vals = seg.get("value")
                 if keys != {"t", "value"} or not isinstance(vals, list) or len(vals) != len(t):
                     raise GeerosInputError(
-                        f"{name}: a table needs lists t and value of equal length"
+                        _t("{name}: a table needs lists t and value of equal length", name=name)
                     )
                 ts = [_num(x, f"{name}.t") for x in t]
                 vs = [_num(x, f"{name}.value") * scale for x in vals]
                 if any(b < a for a, b in itertools.pairwise(ts)) or not ts:
-                    raise GeerosInputError(f"{name}.t must be a non-empty, non-decreasing list")
+                    raise GeerosInputError(
+                        _t("{name}.t must be a non-empty, non-decreasing list", name=name)
+                    )
                 _check_order(times, ts[0], name)
                 times += [ts[0], *ts]
                 values += [values[-1], *vs]
@@ -107,14 +110,20 @@ class Profile:
             elif keys == {"t", "ramp_to", "duration"}:
                 dur = _num(seg["duration"], f"{name}.duration")
                 if dur <= 0:
-                    raise GeerosInputError(f"{name}.duration = {dur} must be > 0 (s)")
+                    raise GeerosInputError(
+                        _t("{name}.duration = {dur} must be > 0 (s)", name=name, dur=dur)
+                    )
                 v = _num(seg["ramp_to"], f"{name}.ramp_to") * scale
                 times += [t0, t0 + dur]
                 values += [values[-1], v]
             else:
                 raise GeerosInputError(
-                    f"{name}: expected {{t, value}} (step), {{t, ramp_to, duration}} (ramp) or "
-                    f"lists {{t, value}} (table); got keys {sorted(keys)}"
+                    _t(
+                        "{name}: expected {{t, value}} (step), {{t, ramp_to, duration}} (ramp) "
+                        "or lists {{t, value}} (table); got keys {keys}",
+                        name=name,
+                        keys=sorted(keys),
+                    )
                 )
         return cls(tuple(times), tuple(values))
 
@@ -125,10 +134,15 @@ def _num(x: Any, name: str) -> float:
 
 def _check_order(times: list[float], t0: float, name: str) -> None:
     if t0 < 0:
-        raise GeerosInputError(f"{name}.t = {t0} must be >= 0 (s)")
+        raise GeerosInputError(_t("{name}.t = {t0} must be >= 0 (s)", name=name, t0=t0))
     if t0 < times[-1]:
         raise GeerosInputError(
-            f"{name}.t = {t0} starts before the previous segment ends ({times[-1]} s)"
+            _t(
+                "{name}.t = {t0} starts before the previous segment ends ({times} s)",
+                name=name,
+                t0=t0,
+                times=times[-1],
+            )
         )
 
 
@@ -151,7 +165,7 @@ class CommandTimeout:
 
     def __init__(self, timeout: float = 2.0) -> None:
         if not timeout > 0:
-            raise GeerosInputError(f"command timeout {timeout!r} must be > 0 s")
+            raise GeerosInputError(_t("command timeout {timeout!r} must be > 0 s", timeout=timeout))
         self.timeout = float(timeout)
         self.vxref = 0.0
         self.xiref = 0.0

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from geeros.fileio import atomic_write
+from geeros.i18n import _t
 
 #: The tilt above which a robot is not yet settled, deg (``settling_time_s``).
 SETTLE_DEG = 1.0
@@ -81,21 +82,22 @@ class Record:
 
     def __post_init__(self) -> None:
         from geeros import validation as check
-        from geeros.i18n import tr
 
         check.integer(self.every, "record.every", low=1)
         if self.signals is not None:
             if isinstance(self.signals, str) or not all(isinstance(x, str) for x in self.signals):
-                check.fail("record.signals", tr("record.signals must be a sequence of signal names",
-                                                "record.signals doit être une suite de noms de "
-                                                "signaux"))  # fmt: skip
+                check.fail("record.signals", _t(
+                    "record.signals must be a sequence of signal names"
+                ))  # fmt: skip
             unknown = sorted(set(self.signals) - set(SIGNAL_UNITS))
             if unknown:
                 check.fail("record.signals",
-                           tr(f"record.signals: unknown signal(s) {unknown}; known: "
-                              f"{sorted(SIGNAL_UNITS)}",
-                              f"record.signals : signal(s) inconnu(s) {unknown} ; connus : "
-                              f"{sorted(SIGNAL_UNITS)}"))  # fmt: skip
+                           _t(
+                               "record.signals: unknown signal(s) {unknown}; known: "
+                               "{SIGNAL_UNITS}",
+                               unknown=unknown,
+                               SIGNAL_UNITS=sorted(SIGNAL_UNITS)
+                           ))  # fmt: skip
             object.__setattr__(self, "signals", tuple(self.signals))
         if self.robots is not None:
             robots = tuple(check.integer(r, "record.robots", low=0) for r in self.robots)
@@ -126,11 +128,13 @@ class Record:
         bad = [r for r in self.robots if r >= n]
         if bad:
             from geeros import validation as check
-            from geeros.i18n import tr
+            from geeros.i18n import _t
 
-            check.fail("record.robots", tr(f"record.robots {bad} out of range for {n} robot(s)",
-                                           f"record.robots {bad} hors de l'intervalle pour {n} "
-                                           "robot(s)"))  # fmt: skip
+            check.fail("record.robots", _t(
+                "record.robots {bad} out of range for {n} robot(s)",
+                bad=bad,
+                n=n
+            ))  # fmt: skip
         return np.array(sorted(set(self.robots)), dtype=int)
 
 
@@ -287,7 +291,6 @@ class SimResult:
         n_s = len(self.t)
         duration = float(self.t[-1] - self.t[0]) if n_s else 0.0
         dt = float(self.meta.get("control_dt", self.t[1] - self.t[0] if n_s > 1 else 0.0))
-        from geeros.i18n import tr
 
         robots = f"{self.n} robot" + ("s" if self.n != 1 else "")
         statuses, counts = np.unique(np.asarray(self.status, dtype=str), return_counts=True)
@@ -296,12 +299,16 @@ class SimResult:
             kinds[e.name] = kinds.get(e.name, 0) + 1
         lines = [
             f"SimResult: {robots}, {duration:.2f} s ("
-            + tr(f"{n_s} samples every {dt * 1e3:g} ms), {len(self.signals)} signals",
-                 f"{n_s} échantillons toutes les {dt * 1e3:g} ms), {len(self.signals)} signaux"),
-            tr("  status: ", "  statut : ")
+            + _t(
+                "{n_s} samples every {value:g} ms), {n_signals} signals",
+                n_s=n_s,
+                value=dt * 1000.0,
+                n_signals=len(self.signals)
+            ),
+            _t("  status: ")
             + ", ".join(f"{s} {c}" for s, c in zip(statuses, counts, strict=True)),
-            tr("  events: ", "  événements : ")
-            + (", ".join(f"{k} {c}" for k, c in kinds.items()) or tr("none", "aucun")),
+            _t("  events: ")
+            + (", ".join(f"{k} {c}" for k, c in kinds.items()) or _t("none")),
         ]  # fmt: skip
         keys = [k for k in ("controller", "equations", "seed") if k in self.meta]
         if keys:
@@ -310,7 +317,6 @@ class SimResult:
 
     def _check_signals(self, signals: Any) -> list[str]:
         from geeros.errors import GeerosInputError
-        from geeros.i18n import tr
 
         names = list(self.signals) if signals is None else (
             [signals] if isinstance(signals, str) else list(signals)
@@ -318,9 +324,11 @@ class SimResult:
         unknown = [s for s in names if s not in self.signals]
         if unknown or not names:
             raise GeerosInputError(
-                tr(f"unknown signal(s) {unknown}; this result has {sorted(self.signals)}",
-                   f"signal(s) inconnu(s) {unknown} ; ce résultat contient "
-                   f"{sorted(self.signals)}")
+                _t(
+                    "unknown signal(s) {unknown}; this result has {signals}",
+                    unknown=unknown,
+                    signals=sorted(self.signals)
+                )
             )  # fmt: skip
         return names
 
@@ -357,12 +365,10 @@ class SimResult:
         ['t', 'theta[0]', 'theta[1]']
         """
         from geeros.errors import GeerosInputError
-        from geeros.i18n import tr
 
         if layout not in ("long", "wide"):
             raise GeerosInputError(
-                tr(f"layout = {layout!r}: use 'long' or 'wide'",
-                   f"layout = {layout!r} : utiliser 'long' ou 'wide'")
+                _t("layout = {layout!r}: use 'long' or 'wide'", layout=layout)
             )  # fmt: skip
         names = self._check_signals(signals)
         import pandas as pd
@@ -519,12 +525,10 @@ class SimResult:
                   "V_RD_cmd", "V_RG_cmd", "pwm_RD", "pwm_RG", "x_m", "y_m"}  # fmt: skip
         if self.columns is not None or not needed <= set(self.signals):
             from geeros.errors import GeerosInputError
-            from geeros.i18n import tr
+            from geeros.i18n import _t
 
             raise GeerosInputError(
-                tr("metrics with another v_limit need every signal of every robot recorded",
-                   "des métriques avec une autre v_limit demandent tous les signaux de tous "
-                   "les robots")
+                _t("metrics with another v_limit need every signal of every robot recorded")
             )  # fmt: skip
         return self.signal_metrics(v_limit)
 

@@ -27,7 +27,7 @@ from geeros.control.estimators import ESTIMATORS
 from geeros.control.program import START_MODES, ProgramConstants
 from geeros.errors import GeerosInputError, ScenarioError, ValidationError
 from geeros.fileio import parse_toml_input, read_input_text
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.model.numeric import IX
 from geeros.params import from_table, parse_overrides
 from geeros.sim import limits
@@ -110,14 +110,20 @@ class Scenario:
         if controller is not None:
             if controller not in CONTROLLERS:
                 raise GeerosInputError(
-                    f"--controller {controller!r}: use one of {', '.join(CONTROLLERS)}"
+                    _t(
+                        "--controller {controller!r}: use one of {CONTROLLERS}",
+                        controller=controller,
+                        CONTROLLERS=", ".join(CONTROLLERS),
+                    )
                 )
             changes["controller"] = controller
             if controller != c.controller:
                 changes["controller_options"] = {}
         if seed is not None:
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-                raise GeerosInputError(f"--seed {seed!r} must be a non-negative integer")
+                raise GeerosInputError(
+                    _t("--seed {seed!r} must be a non-negative integer", seed=seed)
+                )
             changes["seed"] = seed
         if duration is not None:
             if not (
@@ -126,10 +132,12 @@ class Scenario:
                 and 0 < duration <= limits.MAX_DURATION_S
             ):
                 raise GeerosInputError(
-                    tr(f"--duration {duration!r} must be a number of seconds in (0, "
-                       f"{limits.MAX_DURATION_S:g}]",
-                       f"--duration {duration!r} doit être un nombre de secondes dans (0, "
-                       f"{limits.MAX_DURATION_S:g}]")
+                    _t(
+                        "--duration {duration!r} must be a number of seconds in (0, "
+                        "{MAX_DURATION_S:g}]",
+                        duration=duration,
+                        MAX_DURATION_S=limits.MAX_DURATION_S
+                    )
                 )  # fmt: skip
             changes["duration"] = float(duration)
         overrides = parse_overrides(list(set))
@@ -137,7 +145,7 @@ class Scenario:
             changes["params"] = c.params.with_overrides(overrides)
         if n is not None:
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise GeerosInputError(f"--n {n!r} must be a positive integer")
+                raise GeerosInputError(_t("--n {n!r} must be a positive integer", n=n))
             changes["n"] = n
         return c.with_overrides(**changes) if changes else c
 
@@ -152,7 +160,13 @@ def resolve_path(path_or_name: str | Path) -> Path:
         if packaged.exists():
             return packaged
     shipped = ", ".join(sorted(q.stem for q in SCENARIO_DIR.glob("*.toml")))
-    raise ScenarioError(f"scenario {str(path_or_name)!r} not found (a file, or one of: {shipped})")
+    raise ScenarioError(
+        _t(
+            "scenario {path_or_name!r} not found (a file, or one of: {shipped})",
+            path_or_name=str(path_or_name),
+            shipped=shipped,
+        )
+    )
 
 
 def load_scenario(path_or_name: str | Path) -> Scenario:
@@ -165,7 +179,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         wrong type or out-of-range value (with the key path and its line).
     """
     p = resolve_path(path_or_name)
-    text = read_input_text(p, tr("scenario file", "fichier de scénario"), ScenarioError)
+    text = read_input_text(p, _t("scenario file"), ScenarioError)
     return parse_scenario(text, source=str(p), path=p)
 
 
@@ -328,7 +342,7 @@ class _Validator:
         except ScenarioError:
             raise
         except GeerosInputError as exc:
-            raise ScenarioError(f"{self.source}: {exc}") from None
+            raise ScenarioError(_t("{source}: {exc}", source=self.source, exc=exc)) from None
         return Scenario(name, desc["description_en"], desc["description_fr"], config, path, data)
 
     def limits(self, table: Any) -> dict[str, Any]:

@@ -72,7 +72,7 @@ from scipy.special import ndtr
 
 from geeros import robot
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.model.numeric import IX
 from geeros.params import PARAMETER_NAMES
 from geeros.sim import noise as streams
@@ -213,12 +213,19 @@ class SensorConfig:
             or (math.isfinite(self.accel_offset_g) and abs(self.accel_offset_g) <= 0.5),
         }  # fmt: skip
         if isinstance(self.window, bool) or not isinstance(self.window, int):
-            raise GeerosInputError(f"sensors.window = {self.window!r} must be an integer")
+            raise GeerosInputError(
+                _t("sensors.window = {window!r} must be an integer", window=self.window)
+            )
         for name, ok in checks.items():
             if not ok:
                 extra = f" (1 to {MAX_SPEED_WINDOW} periods)" if name == "window" else ""
                 raise GeerosInputError(
-                    f"sensors.{name} = {getattr(self, name)!r} is out of range{extra}"
+                    _t(
+                        "sensors.{name} = {self!r} is out of range{extra}",
+                        name=name,
+                        self=getattr(self, name),
+                        extra=extra,
+                    )
                 )
         if self.clock_phases is not None:
             phases = tuple(self.clock_phases)
@@ -226,12 +233,13 @@ class SensorConfig:
                 isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v < 1.0
                 for v in phases
             ):
-                from geeros.i18n import tr
+                from geeros.i18n import _t
 
                 raise GeerosInputError(
-                    tr(f"sensors.clock_phases = {self.clock_phases!r} must be two numbers in "
-                       "[0, 1)", f"sensors.clock_phases = {self.clock_phases!r} doit être deux "
-                       "nombres dans [0, 1)")
+                    _t(
+                        "sensors.clock_phases = {clock_phases!r} must be two numbers in [0, 1)",
+                        clock_phases=self.clock_phases
+                    )
                 )  # fmt: skip
             object.__setattr__(self, "clock_phases", tuple(float(v) for v in phases))
 
@@ -335,9 +343,9 @@ class NoiseSource:
     def __init__(self, seed: int, n: int, robot_ids: np.ndarray | None = None) -> None:
         ids = np.arange(n) if robot_ids is None else np.asarray(robot_ids, int)
         if ids.shape != (n,):
-            raise GeerosInputError(f"robot_ids must have shape ({n},)")
+            raise GeerosInputError(_t("robot_ids must have shape ({n},)", n=n))
         if ids.size and (ids.min() < 0 or ids.max() >= streams.KEY_LIMIT):
-            raise GeerosInputError("robot_ids must be integers in [0, 2**64)")
+            raise GeerosInputError(_t("robot_ids must be integers in [0, 2**64)"))
         self.seed = int(seed)
         self.ids = ids
         self.bias = streams.constants(self.seed, ids).reshape(n, 4)
@@ -469,12 +477,11 @@ class Sensors:
         self.R, self.W, self.g = p2[:, _I_R].copy(), p2[:, _I_W].copy(), p2[:, _G_INDEX].copy()
         if self.config.accel_contamination and np.any(self.g <= 0.0):
             raise GeerosInputError(
-                tr("parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
-                   "undefined without gravity; use g > 0, or sensors without accelerometer "
-                   "contamination (accel_contamination = false, or ideal)",
-                   "paramètre g = 0 : l'accéléromètre mesure en g (thetames = -f / g), "
-                   "indéfini sans pesanteur ; utilisez g > 0, ou des capteurs sans "
-                   "contamination de l'accéléromètre (accel_contamination = false, ou idéaux)")
+                _t(
+                    "parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
+                    "undefined without gravity; use g > 0, or sensors without accelerometer "
+                    "contamination (accel_contamination = false, or ideal)"
+                )
             )  # fmt: skip
         h = self.config.h_imu
         self.h_imu = p2[:, _I_A].copy() if h is None else np.full(self.n, float(h))

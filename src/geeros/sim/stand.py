@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from geeros.errors import GeerosInputError
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 from geeros.sim.actuators import PWM_FULL_SCALE
 
@@ -93,9 +94,13 @@ class StandProgram:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
-            raise GeerosInputError(f"stand dt = {self.dt!r} must be a positive number of s")
+            raise GeerosInputError(
+                _t("stand dt = {dt!r} must be a positive number of s", dt=self.dt)
+            )
         if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
-            raise GeerosInputError(f"stand window = {self.window!r} must be an integer >= 1")
+            raise GeerosInputError(
+                _t("stand window = {window!r} must be an integer >= 1", window=self.window)
+            )
 
     @property
     def resolution(self) -> float:
@@ -182,7 +187,7 @@ def simulate_stand(
     prog = StandProgram() if program is None else program
     u = np.stack([np.asarray(u_RD, float), np.asarray(u_RG, float)], axis=1)
     if u.ndim != 2 or not np.isfinite(u).all():
-        raise GeerosInputError("stand set-points must be finite arrays of equal length")
+        raise GeerosInputError(_t("stand set-points must be finite arrays of equal length"))
     ticks = u.shape[0]
     vb = np.broadcast_to(np.asarray(v_batt, float), (ticks,))
     V = prog.applied(u, vb[:, None])  # (ticks, 2)
@@ -261,7 +266,7 @@ class Stand:
         b, c, J = motor_coefficients(params)
         self.b, self.c, self.J = float(b[0]), float(c[0]), float(J[0])
         if not self.c > 0:
-            raise GeerosInputError("the stand needs a motor with damping (c > 0)")
+            raise GeerosInputError(_t("the stand needs a motor with damping (c > 0)"))
         T = self.program.dt
         a = self.c / self.J
         self._decay = math.exp(-a * T)

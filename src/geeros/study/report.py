@@ -24,7 +24,7 @@ from geeros.fileio import (
     temp_dir_beside,
     write_marker,
 )
-from geeros.i18n import tr
+from geeros.i18n import _t, tr
 from geeros.study.chunk import METRICS
 from geeros.study.runner import wilson
 from geeros.study.spec import StudySpec
@@ -79,12 +79,12 @@ def _figures(
         vx, vy = spec.input_columns
         fig, ax = plt.subplots(figsize=(6.4, 5.0))
         ax.scatter(cols[vx][up], cols[vy][up], s=14, c="tab:green",
-                   label=tr("stayed up", "resté debout", lang))  # fmt: skip
+                   label=_t("stayed up", lang))  # fmt: skip
         ax.scatter(cols[vx][~up], cols[vy][~up], s=14, c="tab:red", marker="x",
-                   label=tr("fell or failed", "chute ou échec", lang))  # fmt: skip
+                   label=_t("fell or failed", lang))  # fmt: skip
         ax.set_xlabel(vx)
         ax.set_ylabel(vy)
-        ax.set_title(tr("Region of attraction", "Région d'attraction", lang))
+        ax.set_title(_t("Region of attraction", lang))
         ax.legend(loc="upper right")
         fig.tight_layout()
         name = f"region{sfx}.png"
@@ -93,11 +93,7 @@ def _figures(
         out.append(
             (
                 name,
-                tr(
-                    "Region of attraction (points of every refinement round)",
-                    "Région d'attraction (points de chaque raffinement)",
-                    lang,
-                ),
+                _t("Region of attraction (points of every refinement round)", lang),
             )
         )
     for var in spec.input_columns:
@@ -105,18 +101,21 @@ def _figures(
         b = binned_p_up(x, up)
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         ax.fill_between(b["centre"], b["low"], b["high"], alpha=0.3,
-                        label=tr("95 % Wilson band", "bande de Wilson à 95 %", lang))  # fmt: skip
-        ax.plot(b["centre"], b["p"], "o-", label=tr("P(stay up)", "P(rester debout)", lang))
+                        label=_t("95 % Wilson band", lang))  # fmt: skip
+        ax.plot(b["centre"], b["p"], "o-", label=_t("P(stay up)", lang))
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel(var)
-        ax.set_ylabel(tr("probability of staying up", "probabilité de rester debout", lang))
+        ax.set_ylabel(_t("probability of staying up", lang))
         ax.legend(loc="lower left")
         fig.tight_layout()
         name = f"p_up_{var.replace('.', '_')}{sfx}.png"
         fig.savefig(tmp / name, dpi=100)
         plt.close(fig)
-        out.append((name, tr(f"Probability of staying up against {var}",
-                             f"Probabilité de rester debout selon {var}", lang)))  # fmt: skip
+        out.append((name, _t(
+            "Probability of staying up against {var}",
+            lang,
+            var=var
+        )))  # fmt: skip
     fig, axes = plt.subplots(2, 3, figsize=(10, 5.6))
     for ax, m in zip(axes.ravel(), _HIST, strict=True):
         v = cols[m].astype(float)
@@ -124,12 +123,12 @@ def _figures(
         if v.size:
             ax.hist(v, bins=min(30, max(5, v.size // 5)))
         ax.set_xlabel(tr(*_LABELS[m], lang))
-    fig.suptitle(tr("Metrics over the robots", "Indicateurs sur l'ensemble des robots", lang))
+    fig.suptitle(_t("Metrics over the robots", lang))
     fig.tight_layout()
     name = f"histograms{sfx}.png"
     fig.savefig(tmp / name, dpi=100)
     plt.close(fig)
-    out.append((name, tr("Histograms of the metrics", "Histogrammes des indicateurs", lang)))
+    out.append((name, _t("Histograms of the metrics", lang)))
     return out
 
 
@@ -159,26 +158,26 @@ def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
         "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}</style>",
         "</head><body>",
         f'<p><a href="{other}">{"English" if lang == "fr" else "Français"}</a></p>',
-        f"<h1>{tr('Study', 'Étude', lang)} {e(spec.name)}</h1>",
+        f"<h1>{_t('Study', lang)} {e(spec.name)}</h1>",
         f"<p>{e(desc)}</p>" if desc else "",
-        f"<p>{tr('Kind', 'Type', lang)}: {tr(*kinds[spec.kind], lang)}; "
-        f"{tr('base scenario', 'scénario de base', lang)}: {e(spec.base.name)} "
+        f"<p>{_t('Kind', lang)}: {tr(*kinds[spec.kind], lang)}; "
+        f"{_t('base scenario', lang)}: {e(spec.base.name)} "
         f"({spec.base.config.duration:g} s); "
-        f"{tr('varied', 'variables', lang)}: {e(', '.join(spec.input_columns))}</p>",
-        f"<h2>{tr('Outcome', 'Résultat', lang)}</h2>",
-        f"<p>{summary['robots']} {tr('robots', 'robots', lang)}: {s['ok']} "
-        f"{tr('stayed up', 'restés debout', lang)}, {s['fell']} {tr('fell', 'tombés', lang)}, "
-        f"{s['diverged']} {tr('diverged', 'divergents', lang)}, {s['invalid']} "
-        f"{tr('invalid inputs', 'entrées invalides', lang)}. "
-        f"{tr('Probability of staying up', 'Probabilité de rester debout', lang)}: "
+        f"{_t('varied', lang)}: {e(', '.join(spec.input_columns))}</p>",
+        f"<h2>{_t('Outcome', lang)}</h2>",
+        f"<p>{summary['robots']} {_t('robots', lang)}: {s['ok']} "
+        f"{_t('stayed up', lang)}, {s['fell']} {_t('fell', lang)}, "
+        f"{s['diverged']} {_t('diverged', lang)}, {s['invalid']} "
+        f"{_t('invalid inputs', lang)}. "
+        f"{_t('Probability of staying up', lang)}: "
         f"{summary['p_up']:.3f} (95 %: {lo:.3f}-{hi:.3f}).</p>",
     ]
     for name, caption in figs:
         parts.append(f'<figure><img src="{name}" alt="{e(caption)}">'
                      f"<figcaption>{e(caption)}</figcaption></figure>")  # fmt: skip
-    parts.append(f"<h2>{tr('Worst cases', 'Pires cas', lang)}</h2>")
+    parts.append(f"<h2>{_t('Worst cases', lang)}</h2>")
     parts.append(
-        f"<p>{tr('Re-run one with its full signals:', 'Relancer un robot avec tous ses signaux :', lang)} "  # noqa: E501
+        f"<p>{_t('Re-run one with its full signals:', lang)} "
         "<code>geeros simulate --from-study DIR --robot K</code></p>"
     )
     head = ["robot", *spec.input_columns, "status", "max_tilt_deg", "fall_time_s",
@@ -191,9 +190,9 @@ def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
             cells.append(str(v) if h in ("robot", "status") else f"{float(v):.4g}")
         parts.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in cells) + "</tr>")
     parts.append("</table>")
-    parts.append(f"<h2>{tr('Data', 'Données', lang)}</h2><ul>"
+    parts.append(f"<h2>{_t('Data', lang)}</h2><ul>"
                  f"<li><a href=\"../robots.parquet\">robots.parquet</a>: "
-                 f"{tr('one row per robot: inputs, metrics, status', 'une ligne par robot : entrées, indicateurs, état', lang)}</li>"  # noqa: E501
+                 f"{_t('one row per robot: inputs, metrics, status', lang)}</li>"
                  f"<li><a href=\"../summary.json\">summary.json</a></li></ul>")  # fmt: skip
     parts.append("</body></html>\n")
     return "\n".join(p for p in parts if p)

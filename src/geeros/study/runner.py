@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from geeros.fileio import atomic_write, check_output_path, write_text_atomic
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.study.chunk import METRICS, run_chunk
 from geeros.study.plan import n_rounds, round_inputs
 from geeros.study.spec import StudyError, StudySpec
@@ -117,14 +117,23 @@ class _Dask:
         try:
             from distributed import Client
         except ImportError as exc:
-            raise StudyError(f"--scheduler {address}: dask.distributed is not installed "
-                             f"({exc})") from None  # fmt: skip
+            raise StudyError(_t(
+                "--scheduler {address}: dask.distributed is not installed ({exc})",
+                address=address,
+                exc=exc
+            )) from None  # fmt: skip
         try:
             self.client = Client(address, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
             raise StudyError(
-                f"--scheduler {address!r}: the scheduler cannot be reached "
-                f"within {timeout:g} s ({type(exc).__name__}: {exc})"
+                _t(
+                    "--scheduler {address!r}: the scheduler cannot be reached within {timeout:g} "
+                    "s ({exc_type}: {exc})",
+                    address=address,
+                    timeout=timeout,
+                    exc_type=type(exc).__name__,
+                    exc=exc,
+                )
             ) from None
         info = self.client.scheduler_info()
         self.workers = max(sum(w.get("nthreads", 1) for w in info["workers"].values()), 1)
@@ -145,12 +154,14 @@ class _Dask:
 def make_scheduler(scheduler: str, workers: int | None, timeout: float = CONNECT_TIMEOUT_S) -> Any:
     """``"local"`` (processes on every core, or ``workers``) or a Dask scheduler address."""
     if workers is not None and (isinstance(workers, bool) or workers < 1):
-        raise StudyError(f"--workers {workers!r} must be a positive integer")
+        raise StudyError(_t("--workers {workers!r} must be a positive integer", workers=workers))
     if scheduler == "local":
         n = workers or os.cpu_count() or 1
         return _Serial() if n == 1 else _Local(n)
     if not isinstance(scheduler, str) or not scheduler:
-        raise StudyError(f"--scheduler {scheduler!r}: use 'local' or a Dask address")
+        raise StudyError(
+            _t("--scheduler {scheduler!r}: use 'local' or a Dask address", scheduler=scheduler)
+        )
     return _Dask(scheduler, timeout)
 
 
@@ -164,11 +175,13 @@ def check_study_dir(out_dir: Path, spec: StudySpec) -> dict[str, Any] | None:
         ``out_dir`` is a file, or a non-empty directory that holds something else (another
         study, or files that are not a study's).
     """
-    check_output_path(out_dir, tr("output path", "chemin de sortie"))
+    check_output_path(out_dir, _t("output path"))
     if not out_dir.exists():
         return None
     if not out_dir.is_dir():
-        raise StudyError(f"output path {str(out_dir)!r} exists and is not a directory")
+        raise StudyError(
+            _t("output path {out_dir!r} exists and is not a directory", out_dir=str(out_dir))
+        )
     if not any(out_dir.iterdir()):
         return None
     try:
@@ -176,12 +189,18 @@ def check_study_dir(out_dir: Path, spec: StudySpec) -> dict[str, Any] | None:
     except (OSError, ValueError):
         manifest = None
     if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
-        raise StudyError(f"output directory {str(out_dir)!r} is not empty and holds no study; "
-                         "choose another one")  # fmt: skip
+        raise StudyError(_t(
+            "output directory {out_dir!r} is not empty and holds no study; choose another one",
+            out_dir=str(out_dir)
+        ))  # fmt: skip
     if manifest.get("digest") != spec.digest:
         raise StudyError(
-            f"output directory {str(out_dir)!r} holds another study "
-            f"({manifest.get('name')!r}, or this one changed); choose another one"
+            _t(
+                "output directory {out_dir!r} holds another study ({manifest!r}, or this one "
+                "changed); choose another one",
+                out_dir=str(out_dir),
+                manifest=manifest.get("name"),
+            )
         )
     return manifest
 
@@ -267,7 +286,7 @@ def run_study(
     out = Path(out_dir)
     size = spec.chunk if chunk is None else chunk
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
-        raise StudyError(f"--chunk {size!r} must be a positive integer")
+        raise StudyError(_t("--chunk {size!r} must be a positive integer", size=size))
     manifest = check_study_dir(out, spec)
     sched = make_scheduler(scheduler, workers, connect_timeout)  # may refuse: nothing written
     try:
@@ -454,13 +473,17 @@ def rerun_config(out_dir: str | os.PathLike[str], robot: int) -> tuple[Any, Any]
         base_text = (d / "base.toml").read_text(encoding="utf-8")
         manifest = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise StudyError(f"--from-study {str(d)!r}: not a study directory ({exc})") from None
+        raise StudyError(
+            _t("--from-study {d!r}: not a study directory ({exc})", d=str(d), exc=exc)
+        ) from None
     spec = spec_from_texts(text, base_text, source=str(d / "study.toml"))
     if isinstance(robot, bool) or not isinstance(robot, int) or robot < 0:
-        raise StudyError(f"--robot {robot!r} must be a non-negative integer")
+        raise StudyError(_t("--robot {robot!r} must be a non-negative integer", robot=robot))
     part = next((p for p in manifest.get("parts", []) if p["start"] <= robot < p["stop"]), None)
     if part is None:
-        raise StudyError(f"--robot {robot}: no completed chunk of {str(d)!r} holds it")
+        raise StudyError(
+            _t("--robot {robot}: no completed chunk of {d!r} holds it", robot=robot, d=str(d))
+        )
     table = pq.read_table(d / part["file"]).to_pydict()
     j = table["robot"].index(robot)
     inputs = {k: table[k][j] for k in spec.input_columns}

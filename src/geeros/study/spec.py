@@ -48,7 +48,7 @@ import numpy as np
 from geeros.control.controllers import MULTIPLIERS, STOCK_GAINS
 from geeros.errors import GeerosInputError, ParameterError, ScenarioError
 from geeros.fileio import parse_toml_input, read_input_text
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.params import PARAMETER_NAMES
 from geeros.sim.scenario import (
     _INITIAL_KEYS,
@@ -178,7 +178,7 @@ def load_study(path: str | Path) -> StudySpec:
         with the key path and its line.
     """
     p = Path(path)
-    text = read_input_text(p, tr("study file", "fichier d'étude"), StudyError)
+    text = read_input_text(p, _t("study file"), StudyError)
     return parse_study(text, source=str(p), where=p.parent)
 
 
@@ -280,12 +280,14 @@ class _StudyValidator(_Validator):
                         p = resolve_path(t["scenario"])
                     except ScenarioError as exc:
                         raise self.error(("base", "scenario"), str(exc)) from None
-                what = tr("base scenario file", "fichier du scénario de base")
+                what = _t("base scenario file")
                 text, src = read_input_text(p, what, StudyError), str(p)
             try:
                 sc = parse_scenario(text, source=src)
             except ScenarioError as exc:
-                raise StudyError(f"{self.source}: base scenario: {exc}") from None
+                raise StudyError(
+                    _t("{source}: base scenario: {exc}", source=self.source, exc=exc)
+                ) from None
         else:
             # An inline scenario: its tables under [base], checked by the scenario validator.
             inline = {k: v for k, v in t.items() if k not in ("duration", "seed")}
@@ -508,7 +510,7 @@ def apply_inputs(base_config: Any, inputs: Mapping[str, float], robot: int) -> A
         group, key = name.split(".", 1)
         v = float(value)
         if not math.isfinite(v):
-            raise GeerosInputError(f"{name} = {v!r} is not a finite number")
+            raise GeerosInputError(_t("{name} = {v!r} is not a finite number", name=name, v=v))
         if group == "params":
             overrides[key] = v
         elif group == "initial":
@@ -523,7 +525,9 @@ def apply_inputs(base_config: Any, inputs: Mapping[str, float], robot: int) -> A
         else:
             load[key] = v
     if abs(x0[4]) >= math.pi / 2:
-        raise GeerosInputError(f"initial theta {math.degrees(x0[4])!r} deg is not upright")
+        raise GeerosInputError(
+            _t("initial theta {x0!r} deg is not upright", x0=math.degrees(x0[4]))
+        )
     changes: dict[str, Any] = {"x0": x0, "n": 1, "robot_ids": np.array([robot])}
     if overrides:
         try:

@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.robot import COMMAND_TIMEOUT_S, CONTROL_PERIOD_S
 from geeros.robot_programs import PROGRAMS, AcceptedKey, LabProgram
 from geeros.server.protocol import RobotCommand, RobotMessageError
@@ -62,10 +62,24 @@ def read_value(spec: AcceptedKey, value: object) -> float:
             raise TypeError(type(value).__name__)
     except (TypeError, ValueError, OverflowError) as exc:
         shown = repr(value)[:40]
-        raise RobotMessageError(f"{key!r} = {shown}: {spec.parse}() refuses it ({exc})") from None
+        raise RobotMessageError(
+            _t(
+                "{key!r} = {shown}: {parse}() refuses it ({exc})",
+                key=key,
+                shown=shown,
+                parse=spec.parse,
+                exc=exc,
+            )
+        ) from None
     if not math.isfinite(number) or abs(number) > VALUE_LIMIT:
         raise RobotMessageError(
-            f"{key!r} = {number:g} is not finite or beyond +-{VALUE_LIMIT:g} (refused by the twin)"
+            _t(
+                "{key!r} = {number:g} is not finite or beyond +-{VALUE_LIMIT:g} (refused by the "
+                "twin)",
+                key=key,
+                number=number,
+                VALUE_LIMIT=VALUE_LIMIT,
+            )
         )
     return number
 
@@ -104,10 +118,12 @@ class LabCore:
 
     def start(self) -> None:
         raise GeerosInputError(
-            tr(f"the {self.info.name} program ({self.info.maker}) has no start: its control "
-               "runs from the end of the start-up wait",
-               f"le programme {self.info.name} ({self.info.maker}) n'a pas de démarrage : sa "
-               "commande tourne dès la fin de l'attente de démarrage")
+            _t(
+                "the {name} program ({maker}) has no start: its control runs from the end of the "
+                "start-up wait",
+                name=self.info.name,
+                maker=self.info.maker
+            )
         )  # fmt: skip
 
     def set_references(self, vxref_mps: float, xiref_radps: float) -> None:
@@ -115,9 +131,10 @@ class LabCore:
 
     def push(self, force_N: float, duration_s: float, height_m: float | None = None,
              direction: str = "forward") -> None:  # fmt: skip
-        raise GeerosInputError(tr(f"no push in the {self.info.name} program's set-up",
-                                  f"pas de poussée dans le montage du programme "
-                                  f"{self.info.name}"))  # fmt: skip
+        raise GeerosInputError(_t(
+            "no push in the {name} program's set-up",
+            name=self.info.name
+        ))  # fmt: skip
 
     def set_gain_multipliers(self, **gains: float) -> None:
         """Geeros.py's multipliers: not read by this program."""

@@ -20,7 +20,7 @@ import numpy as np
 
 from geeros.control.base import Measurements, References
 from geeros.errors import GeerosInputError
-from geeros.i18n import tr
+from geeros.i18n import _t
 from geeros.params import ParameterSet
 from geeros.robot import (
     PROGRAM_PI,
@@ -80,7 +80,7 @@ class HeadingLaw:
 
     def reset(self, n: int) -> None:
         if n != 1:
-            raise GeerosInputError("the heading program runs one robot")
+            raise GeerosInputError(_t("the heading program runs one robot"))
         self.I_vx = 0.0
         self.psimes = 0.0
         self.outer, self.inner = _Pid(), _Pid()
@@ -145,9 +145,7 @@ class AngleProgram(LabCore):
     def start(self) -> None:
         if self.waiting:
             raise GeerosInputError(
-                tr("the angle program is still in its 5 s start-up wait; lift the robot after it",
-                   "le programme angle est encore dans ses 5 s d'attente de démarrage ; relevez "
-                   "le robot ensuite")
+                _t("the angle program is still in its 5 s start-up wait; lift the robot after it")
             )  # fmt: skip
         self.sim.start()
 
