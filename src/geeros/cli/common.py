@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from geeros.i18n import _t, tr
+from geeros.i18n import _t
 from geeros.params import DEFAULT_PRESET, PRESETS, ParameterSet, resolve
 
 
@@ -35,14 +35,10 @@ def add_equations_option(parser: argparse.ArgumentParser, default: str | None = 
     scenario = default is None
     parser.add_argument(
         "--equations", choices=("exact", "seed"), default=default,
-        help=tr("equations of motion: exact (default"
-                + (" unless the scenario says otherwise" if scenario else "")
-                + ": the rolling constraints as non-holonomic, a full rigid body) or seed"
-                " (the seed's eqs. 53-55 as it derives them, for teaching)",
-                "équations du mouvement : exact (défaut"
-                + (" sauf si le scénario dit autre chose" if scenario else "")
-                + " : contraintes de roulement non holonomes, corps rigide complet) ou seed"
-                " (les éq. 53-55 du document telles qu'il les obtient, pour l'enseignement)"),
+        help=_t("equations of motion: exact (default{unless}: the rolling constraints as "
+                "non-holonomic, a full rigid body) or seed (the seed's eqs. 53-55 as it derives "
+                "them, for teaching)",
+                unless=_t(" unless the scenario says otherwise") if scenario else ""),
     )  # fmt: skip
 
 

@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import _t, language, tr
+from geeros.i18n import LazyText, _lt, _t, language
 from geeros.identify.experiments import SENSOR_PARAMETERS, choose_lag
 from geeros.params import PARAMETER_SPECS, ParameterSet
 
@@ -80,106 +80,63 @@ EFFECT_STEP = {True: math.log(2.0), False: 1.0}
 #: Least relative change of the residuals from a factor 2 on a parameter.
 MIN_EFFECT = 0.5
 
-#: The experiment that reveals each parameter when the logs do not (English, French).
-REVEAL: dict[str, tuple[str, str]] = {
-    "K_t": (
-        "K_t apart from K_b needs the motor current, which no lab program logs: an "
-        "ammeter in series during a stand step; otherwise fit K (K_t = K_b)",
-        "K_t séparé de K_b demande le courant du moteur, qu'aucun programme ne journalise : "
-        "un ampèremètre en série pendant un échelon sur cale ; sinon identifiez K (K_t = K_b)",
+#: The experiment that reveals each parameter when the logs do not (catalogue messages).
+REVEAL: dict[str, LazyText] = {
+    "K_t": _lt(
+        "K_t apart from K_b needs the motor current, which no lab program logs: an ammeter "
+        "in series during a stand step; otherwise fit K (K_t = K_b)"
     ),
-    "K_b": (
+    "K_b": _lt(
         "K_b apart from K_t and d needs the motor current (V - R_m i = n K_b omega): an "
-        "ammeter in series during a stand step; otherwise fit K (K_t = K_b)",
-        "K_b séparé de K_t et d demande le courant (V - R_m i = n K_b omega) : un "
-        "ampèremètre en série pendant un échelon sur cale ; sinon identifiez K (K_t = K_b)",
+        "ammeter in series during a stand step; otherwise fit K (K_t = K_b)"
     ),
-    "R_m": (
+    "R_m": _lt(
         "voltage and speed give only the static gain n K/(n^2 K^2 + d R_m) and the time "
         "constant J R_m/(n^2 K^2 + d R_m): measure R_m with an ohmmeter across the motor, "
-        "rotor blocked, and pass it with --set R_m=...",
-        "tension et vitesse ne donnent que le gain statique n K/(n^2 K^2 + d R_m) et la "
-        "constante de temps J R_m/(n^2 K^2 + d R_m) : mesurez R_m à l'ohmmètre aux bornes "
-        "du moteur, rotor bloqué, et donnez-la avec --set R_m=...",
+        "rotor blocked, and pass it with --set R_m=..."
     ),
-    "K": (
-        "a stand log (CommandeEnTension2, square steps) with R_m and the inertia known",
-        "un journal sur cale (CommandeEnTension2, créneaux) avec R_m et l'inertie connues",
-    ),
-    "d": (
+    "K": _lt("a stand log (CommandeEnTension2, square steps) with R_m and the inertia known"),
+    "d": _lt(
         "a stand log (CommandeEnTension2) with R_m and the inertia known: the stand "
-        "determines two of K, R_m, d and J_W + n^2 J_m",
-        "un journal sur cale (CommandeEnTension2) avec R_m et l'inertie connues : la cale "
-        "détermine deux grandeurs parmi K, R_m, d et J_W + n^2 J_m",
+        "determines two of K, R_m, d and J_W + n^2 J_m"
     ),
-    "J_m": (
+    "J_m": _lt(
         "a stand log gives J_W + n^2 J_m only with two of K, R_m, d known; balancing logs "
-        "with speed steps add information",
-        "un journal sur cale donne J_W + n^2 J_m seulement si deux de K, R_m, d sont "
-        "connus ; des journaux d'équilibre avec échelons de vitesse apportent davantage",
+        "with speed steps add information"
     ),
-    "J_W": (
-        "J_W is hidden behind n^2 J_m (100 times larger): compute it from the wheel "
-        "(m R^2 / 2) and fit J_m",
-        "J_W est masquée par n^2 J_m (100 fois plus grande) : calculez-la depuis la roue "
-        "(m R^2 / 2) et identifiez J_m",
+    "J_W": _lt(
+        "J_W is hidden behind n^2 J_m (100 times larger): compute it from the wheel (m R^2 / "
+        "2) and fit J_m"
     ),
-    "J_theta": (
-        "a Geeros.py log balancing with speed set-point steps (+-20 cm/s, 3 s each)",
-        "un journal Geeros.py en équilibre avec des échelons de consigne de vitesse "
-        "(+-20 cm/s, 3 s chacun)",
-    ),
-    "a": (
+    "J_theta": _lt("a Geeros.py log balancing with speed set-point steps (+-20 cm/s, 3 s each)"),
+    "a": _lt(
         "a Geeros.py log with speed steps; the accelerometer offset and a are best told "
-        "apart with steps in both directions",
-        "un journal Geeros.py avec des échelons de vitesse ; le décalage de l'accéléromètre "
-        "et a se séparent mieux avec des échelons dans les deux sens",
+        "apart with steps in both directions"
     ),
-    "M": (
+    "M": _lt(
         "weigh the robot without its wheels (kitchen scale) and pass --set M=...: in closed "
-        "loop M trades off against a and J_theta",
-        "pesez le robot sans ses roues (balance de cuisine) et donnez --set M=... : en boucle "
-        "fermée M se compense avec a et J_theta",
+        "loop M trades off against a and J_theta"
     ),
-    "J_psi": (
-        "in yaw the motors' reflected inertia (J_W + n^2 J_m) W^2 / (2 R^2) (0.025 kg m^2 with "
-        "eq. 56) hides J_psi (0.0004): yaw-rate steps of Geeros.py barely reveal it; compute "
-        "it from the body (a box: M (depth^2 + width^2) / 12) or swing the body as a bifilar "
-        "pendulum",
-        "en lacet l'inertie ramenée des moteurs (J_W + n^2 J_m) W^2 / (2 R^2) (0,025 kg m^2 "
-        "avec l'éq. 56) masque J_psi (0,0004) : des échelons de lacet de Geeros.py la révèlent "
-        "à peine ; calculez-la depuis le corps (un pavé : M (prof.^2 + larg.^2) / 12) ou "
-        "faites osciller le corps en pendule bifilaire",
+    "J_psi": _lt(
+        "in yaw the motors' reflected inertia (J_W + n^2 J_m) W^2 / (2 R^2) (0.025 kg m^2 "
+        "with eq. 56) hides J_psi (0.0004): yaw-rate steps of Geeros.py barely reveal it; "
+        "compute it from the body (a box: M (depth^2 + width^2) / 12) or swing the body as a "
+        "bifilar pendulum"
     ),
-    "W": (
+    "W": _lt(
         "the encoders see only J_psi / W^2: measure the track with a ruler (centre to centre "
         "of the tyres), or log the gyro's yaw rate (AsservissementAngle.py's 'Vitesse de "
-        "rotation gyro'), which the twin does not replay yet",
-        "les codeurs ne voient que J_psi / W^2 : mesurez la voie à la règle (milieu à milieu "
-        "des pneus), ou journalisez le lacet du gyromètre ('Vitesse de rotation gyro' "
-        "d'AsservissementAngle.py), que le jumeau ne rejoue pas encore",
+        "rotation gyro'), which the twin does not replay yet"
     ),
-    "gyro_bias": (
-        "a Geeros.py log of the robot balancing still for 5 s",
-        "un journal Geeros.py du robot en équilibre immobile pendant 5 s",
-    ),
-    "accel_offset": (
-        "a Geeros.py log of the robot balancing still for 5 s, then speed steps",
-        "un journal Geeros.py du robot immobile en équilibre 5 s, puis des échelons",
-    ),
+    "gyro_bias": _lt("a Geeros.py log of the robot balancing still for 5 s"),
+    "accel_offset": _lt("a Geeros.py log of the robot balancing still for 5 s, then speed steps"),
 }
 
 
 def reveal(name: str, lang: str | None = None) -> str:
     """What would reveal ``name`` (in the current language)."""
-    en, fr = REVEAL.get(
-        name,
-        (
-            "a log whose simulated set-up depends on it",
-            "un journal dont le montage simulé en dépend",
-        ),
-    )
-    return tr(en, fr, lang)
+    default = _lt("a log whose simulated set-up depends on it")
+    return REVEAL.get(name, default).text(lang)
 
 
 def fittable() -> tuple[str, ...]:
@@ -735,11 +692,10 @@ def _uncertainty(
                 names[j] for j in range(p) if j != k and weak[j] and not unknowns[j].timing
             )
             return [
-                tr(
-                    "these logs determine only a combination of it with " + (partners or "others"),
-                    "ces journaux n'en déterminent qu'une combinaison avec "
-                    + (partners or "d'autres"),
+                _t(
+                    "these logs determine only a combination of it with {partners}",
                     lang,
+                    partners=partners or _t("others", lang),
                 )
             ]
         if u.log and effect[k] < MIN_EFFECT:

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from geeros.errors import GeerosInputError
-from geeros.i18n import _t, tr
+from geeros.i18n import LazyText, _lt, _t
 
 
 @dataclass(frozen=True)
@@ -20,8 +20,7 @@ class Step:
     key: str
     program: str
     dashboard: str
-    signal_en: str
-    signal_fr: str
+    signal: LazyText
     duration_s: float
     reveals: tuple[str, ...]
 
@@ -31,12 +30,11 @@ STEPS: tuple[Step, ...] = (
         "stand",
         "CommandeEnTension2.py",
         "Geeros_4_CommandeMoteursEnTension_Reseau",
-        "robot held, wheels free; motors 'both' (2), square, offset 0 V, amplitude 4 V, "
-        "frequency 0.5 Hz; then again with amplitude -3 V, 0.7 Hz (steps below 1 V show "
-        "the friction the twin does not model)",
-        "robot tenu, roues libres ; moteurs « les deux » (2), créneau, offset 0 V, amplitude "
-        "4 V, fréquence 0,5 Hz ; puis amplitude -3 V, 0,7 Hz (sous 1 V le frottement sec, "
-        "que le jumeau ne modélise pas, domine)",
+        _lt(
+            "robot held, wheels free; motors 'both' (2), square, offset 0 V, amplitude 4 V, "
+            "frequency 0.5 Hz; then again with amplitude -3 V, 0.7 Hz (steps below 1 V show the "
+            "friction the twin does not model)"
+        ),
         20.0,
         ("K", "d", "J_m"),
     ),
@@ -44,12 +42,11 @@ STEPS: tuple[Step, ...] = (
         "balance",
         "Geeros.py",
         "Geeros_4_Reseau",
-        "robot balancing still for 5 s after the start (the twin settles on it), then "
-        "speed set-point steps +20, 0, -20, 0 cm/s, 3 s each (joypad, or the Python API), "
-        "gain multipliers at 1 (or give them with --multipliers)",
-        "robot en équilibre immobile 5 s après le départ (le jumeau s'y cale), puis échelons "
-        "de consigne de vitesse +20, 0, -20, 0 cm/s, 3 s chacun (joystick ou API Python), "
-        "multiplicateurs de gains à 1 (ou donnez-les avec --multipliers)",
+        _lt(
+            "robot balancing still for 5 s after the start (the twin settles on it), then speed "
+            "set-point steps +20, 0, -20, 0 cm/s, 3 s each (joypad, or the Python API), gain "
+            "multipliers at 1 (or give them with --multipliers)"
+        ),
         20.0,
         ("J_theta", "a", "gyro_bias", "accel_offset", "J_m"),
     ),
@@ -57,38 +54,25 @@ STEPS: tuple[Step, ...] = (
         "yaw",
         "Geeros.py",
         "Geeros_4_Reseau",
-        "robot balancing still for 5 s, then yaw-rate set-point steps +45, 0, -45, 0 deg/s, "
-        "3 s each (weak: the motors' reflected inertia hides J_psi; see the report)",
-        "robot en équilibre immobile 5 s, puis échelons de consigne de lacet +45, 0, -45, "
-        "0 deg/s, 3 s chacun (faible : l'inertie ramenée des moteurs masque J_psi ; voir le "
-        "rapport)",
+        _lt(
+            "robot balancing still for 5 s, then yaw-rate set-point steps +45, 0, -45, 0 deg/s, "
+            "3 s each (weak: the motors' reflected inertia hides J_psi; see the report)"
+        ),
         20.0,
         ("J_psi",),
     ),
 )
 
-#: Parameters no lab log reveals, and how to get them instead (English, French).
-ELSEWHERE: dict[str, tuple[str, str]] = {
-    "R_m": (
-        "ohmmeter across a motor's terminals, rotor blocked; --set R_m=...",
-        "ohmmètre aux bornes d'un moteur, rotor bloqué ; --set R_m=...",
-    ),
-    "K_t": (
-        "needs the motor current (ammeter in series on the stand); else fit K",
-        "demande le courant moteur (ampèremètre en série sur cale) ; sinon identifiez K",
-    ),
-    "K_b": ("needs the motor current; else fit K", "demande le courant moteur ; sinon K"),
-    "M": (
-        "kitchen scale, robot without its wheels; --set M=...",
-        "balance de cuisine, robot sans ses roues ; --set M=...",
-    ),
-    "W": (
-        "ruler, centre to centre of the tyres; --set W=...",
-        "règle, du milieu d'un pneu à l'autre ; --set W=...",
-    ),
-    "R": ("calliper on the tyre; --set R=...", "pied à coulisse sur le pneu ; --set R=..."),
-    "m": ("scale, one wheel", "balance, une roue"),
-    "J_W": ("m R^2 / 2 from the wheel's mass and radius", "m R^2 / 2 depuis la masse et le rayon"),
+#: Parameters no lab log reveals, and how to get them instead (catalogue messages).
+ELSEWHERE: dict[str, LazyText] = {
+    "R_m": _lt("ohmmeter across a motor's terminals, rotor blocked; --set R_m=..."),
+    "K_t": _lt("needs the motor current (ammeter in series on the stand); else fit K"),
+    "K_b": (_lt("needs the motor current; else fit K")),
+    "M": _lt("kitchen scale, robot without its wheels; --set M=..."),
+    "W": _lt("ruler, centre to centre of the tyres; --set W=..."),
+    "R": (_lt("calliper on the tyre; --set R=...")),
+    "m": (_lt("scale, one wheel")),
+    "J_W": (_lt("m R^2 / 2 from the wheel's mass and radius")),
 }
 
 
@@ -118,14 +102,8 @@ def plan(names: Sequence[str], lang: str | None = None) -> tuple[list[Step], dic
             if s not in steps:
                 steps.append(s)
         if not found:
-            en, fr = ELSEWHERE.get(
-                n,
-                (
-                    "not revealed by the lab programs; set it with --set",
-                    "pas révélé par les programmes ; fixez-le avec --set",
-                ),
-            )
-            other[n] = tr(en, fr, lang)
+            default = _lt("not revealed by the lab programs; set it with --set")
+            other[n] = ELSEWHERE.get(n, default).text(lang)
     return steps, other
 
 
@@ -137,7 +115,7 @@ def plan_text(names: Sequence[str], lang: str | None = None) -> str:
         lines += [
             f"{k}. {s.program} ({_t('dashboard', lang)} {s.dashboard}), "
             f"{_t('about', lang)} {s.duration_s:g} s:",
-            f"   {tr(s.signal_en, s.signal_fr, lang)}",
+            f"   {s.signal.text(lang)}",
             "   " + _t("reveals: ", lang) + ", ".join(r for r in s.reveals if r in names),
             "   "
             + _t(

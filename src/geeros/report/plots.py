@@ -23,16 +23,16 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from geeros.i18n import _t, tr
+from geeros.i18n import LazyText, _lt, _t
 from geeros.robot import CM_PER_M, PWM_FULL_SCALE
 
-#: Event styles: colour and label pair (English, French).
-EVENT_STYLE: dict[str, tuple[str, str, str]] = {
-    "start": ("tab:green", "start", "départ"),
-    "push": ("tab:orange", "push", "poussée"),
-    "payload": ("tab:purple", "payload", "charge"),
-    "fall": ("tab:red", "fall", "chute"),
-    "diverged": ("tab:red", "diverged", "divergence"),
+#: Event styles: colour and label (a catalogue message).
+EVENT_STYLE: dict[str, tuple[str, LazyText]] = {
+    "start": ("tab:green", _lt("start")),
+    "push": ("tab:orange", _lt("push")),
+    "payload": ("tab:purple", _lt("payload")),
+    "fall": ("tab:red", _lt("fall")),
+    "diverged": ("tab:red", _lt("diverged")),
 }
 
 _SIZE = (8.0, 3.2)  # inches: wide and short, time plots stacked in a report page
@@ -62,8 +62,8 @@ def _mark_events(ax: Axes, result: Any, robot: int, lang: str | None) -> None:
     for ev in result.events:
         if ev.robot != robot or ev.name not in EVENT_STYLE:
             continue
-        colour, en, fr = EVENT_STYLE[ev.name]
-        label = tr(en, fr, lang) if ev.name not in seen else None
+        colour, text = EVENT_STYLE[ev.name]
+        label = text.text(lang) if ev.name not in seen else None
         seen.add(ev.name)
         ax.axvline(ev.t, color=colour, linestyle="--", linewidth=1.0, alpha=0.8, label=label)
 
@@ -244,8 +244,8 @@ def plot_path(result: Any, robot: int = 0, lang: str | None = None, marks: int =
         if ev.robot != robot or ev.name not in EVENT_STYLE:
             continue
         k = int(np.clip(np.searchsorted(result.t, ev.t), 0, len(x) - 1))
-        colour, en, fr = EVENT_STYLE[ev.name]
-        ax.plot(x[k], y[k], "o", color=colour, markersize=7, label=tr(en, fr, lang))
+        colour, text = EVENT_STYLE[ev.name]
+        ax.plot(x[k], y[k], "o", color=colour, markersize=7, label=text.text(lang))
     ax.plot(x[-1], y[-1], "s", color="k", markersize=5, label=_t("end", lang))
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
@@ -260,7 +260,7 @@ def plot_path(result: Any, robot: int = 0, lang: str | None = None, marks: int =
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """One report figure: file key, plotting function, captions in both languages.
+    """One report figure: file key, plotting function, caption.
 
     Attributes
     ----------
@@ -268,14 +268,13 @@ class FigureSpec:
         File name stem (``tilt`` -> ``tilt.png``).
     plot : callable
         ``plot(result, robot, lang) -> Figure``.
-    caption_en, caption_fr : str
-        The caption in English and in French.
+    caption_text : LazyText
+        The caption (a catalogue message).
     """
 
     key: str
     plot: Callable[..., Figure]
-    caption_en: str
-    caption_fr: str
+    caption_text: LazyText
 
     def caption(self, lang: str | None = None) -> str:
         """The caption in ``lang``.
@@ -285,7 +284,7 @@ class FigureSpec:
         lang : {"en", "fr"}, optional
             Language (default the current one).
         """
-        return tr(self.caption_en, self.caption_fr, lang)
+        return self.caption_text.text(lang)
 
 
 #: The report's figures, in order.
@@ -293,32 +292,27 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec(
         "tilt",
         plot_tilt,
-        "Tilt: true (model) and estimated by the complementary filter.",
-        "Inclinaison : vraie (modèle) et estimée par le filtre complémentaire.",
+        _lt("Tilt: true (model) and estimated by the complementary filter."),
     ),
     FigureSpec(
         "speed",
         plot_speed,
-        "Longitudinal speed: true, measured by the encoders, and the set-point.",
-        "Vitesse longitudinale : vraie, mesurée par les codeurs, et la consigne.",
+        _lt("Longitudinal speed: true, measured by the encoders, and the set-point."),
     ),
     FigureSpec(
         "yaw_rate",
         plot_yaw_rate,
-        "Yaw rate: true, measured, and the set-point.",
-        "Vitesse de lacet : vraie, mesurée, et la consigne.",
+        _lt("Yaw rate: true, measured, and the set-point."),
     ),
     FigureSpec(
         "voltages",
         plot_voltages,
-        "Motor voltages (command and applied), battery, and PWM.",
-        "Tensions des moteurs (commande et appliquée), batterie, et MLI.",
+        _lt("Motor voltages (command and applied), battery, and PWM."),
     ),
     FigureSpec(
         "path",
         plot_path,
-        "Path seen from above, with the heading and the events.",
-        "Trajectoire vue de dessus, avec le cap et les événements.",
+        _lt("Path seen from above, with the heading and the events."),
     ),
 )
 

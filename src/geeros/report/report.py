@@ -38,7 +38,7 @@ import numpy as np
 
 from geeros import fileio
 from geeros.errors import GeerosInputError
-from geeros.i18n import _t, tr
+from geeros.i18n import LazyText, _lt, _t
 from geeros.report.plots import EVENT_STYLE, FIGURES
 
 #: summary.json's format tag (the directory's ownership is decided by its marker file,
@@ -46,29 +46,26 @@ from geeros.report.plots import EVENT_STYLE, FIGURES
 REPORT_MARKER = "geeros_report"
 REPORT_VERSION = 1
 
-#: Metric rows of the summary table: key, English label, French label, unit, scale.
-METRIC_ROWS: tuple[tuple[str, str, str, str, float], ...] = (
-    ("max_tilt_deg", "maximum tilt", "inclinaison maximale", "deg", 1.0),
+#: Metric rows of the summary table: key, label (a catalogue message), unit, scale.
+METRIC_ROWS: tuple[tuple[str, LazyText, str, float], ...] = (
+    ("max_tilt_deg", _lt("maximum tilt"), "deg", 1.0),
     (
         "settling_time_s",
-        "settling time (tilt within 1 deg)",
-        "temps d'établissement (inclinaison à 1 deg)",
+        _lt("settling time (tilt within 1 deg)"),
         "s",
         1.0,
     ),
-    ("speed_rms_error", "speed error, RMS", "erreur de vitesse, valeur efficace", "cm/s", 100.0),
+    ("speed_rms_error", _lt("speed error, RMS"), "cm/s", 100.0),
     (
         "yaw_rate_rms_error",
-        "yaw-rate error, RMS",
-        "erreur de vitesse de lacet, valeur efficace",
+        _lt("yaw-rate error, RMS"),
         "deg/s",
         180.0 / math.pi,
     ),
-    ("peak_voltage", "peak motor voltage", "tension moteur maximale", "V", 1.0),
+    ("peak_voltage", _lt("peak motor voltage"), "V", 1.0),
     (
         "saturation_time_s",
-        "time at the voltage / PWM limit",
-        "temps en saturation (tension / MLI)",
+        _lt("time at the voltage / PWM limit"),
         "s",
         1.0,
     ),
@@ -220,8 +217,8 @@ def _render_markdown(
         )
         + " |"
     )
-    for key, en, fr, unit, scale in METRIC_ROWS:
-        row = [tr(en, fr, lang), unit] + [_fmt_metric(m[key], scale) for m in metrics]
+    for key, label, unit, scale in METRIC_ROWS:
+        row = [label.text(lang), unit] + [_fmt_metric(m[key], scale) for m in metrics]
         lines.append("| " + " | ".join(row) + " |")
     lines += ["", f"## {_t('Events', lang)}", ""]
     lines += _event_lines(result, lang, md=True)
@@ -269,7 +266,7 @@ def _event_lines(result: Any, lang: str, md: bool) -> list[str]:
     rows = []
     for e in result.events:
         style = EVENT_STYLE.get(e.name)
-        label = tr(style[1], style[2], lang) if style else e.name
+        label = style[1].text(lang) if style else e.name
         rows.append((f"{e.t:.2f}", str(e.robot), label, e.detail))
     if not rows:
         return [_t("None.", lang)] if md else [f"<p>{_t('None.', lang)}</p>"]
@@ -334,9 +331,9 @@ def _render_html(
         for m, s in zip(metrics, result.status, strict=True)
     )
     parts.append(f"<tr><td>{_t('outcome', lang)}</td><td></td>{cells}</tr>")
-    for key, en, fr, unit, scale in METRIC_ROWS:
+    for key, label, unit, scale in METRIC_ROWS:
         vals = "".join(f"<td>{_fmt_metric(m[key], scale)}</td>" for m in metrics)
-        parts.append(f"<tr><td>{html.escape(tr(en, fr, lang))}</td><td>{unit}</td>{vals}</tr>")
+        parts.append(f"<tr><td>{html.escape(label.text(lang))}</td><td>{unit}</td>{vals}</tr>")
     parts.append("</table>")
     parts.append(f"<h2>{_t('Events', lang)}</h2>")
     parts += _event_lines(result, lang, md=False)

@@ -24,7 +24,7 @@ from geeros.fileio import (
     temp_dir_beside,
     write_marker,
 )
-from geeros.i18n import _t, tr
+from geeros.i18n import _lt, _pt, _t, tr
 from geeros.study.chunk import METRICS
 from geeros.study.runner import wilson
 from geeros.study.spec import StudySpec
@@ -32,16 +32,16 @@ from geeros.study.spec import StudySpec
 _HIST = ("max_tilt_deg", "settling_time_s", "speed_rms_error", "peak_voltage",
          "saturation_time_s", "final_x_m")  # fmt: skip
 _LABELS = {
-    "max_tilt_deg": ("max tilt (deg)", "inclinaison max (deg)"),
-    "settling_time_s": ("settling time (s)", "temps d'établissement (s)"),
-    "speed_rms_error": ("speed error RMS (m/s)", "erreur de vitesse eff. (m/s)"),
-    "yaw_rate_rms_error": ("yaw-rate error RMS (rad/s)", "erreur de lacet eff. (rad/s)"),
-    "peak_voltage": ("peak voltage (V)", "tension max (V)"),
-    "saturation_time_s": ("time saturated (s)", "temps en saturation (s)"),
-    "fall_time_s": ("fall time (s)", "instant de chute (s)"),
-    "final_x_m": ("final x (m)", "x final (m)"),
-    "final_y_m": ("final y (m)", "y final (m)"),
-    "fell": ("fell", "chute"),
+    "max_tilt_deg": (_lt("max tilt (deg)")),
+    "settling_time_s": (_lt("settling time (s)")),
+    "speed_rms_error": (_lt("speed error RMS (m/s)")),
+    "yaw_rate_rms_error": (_lt("yaw-rate error RMS (rad/s)")),
+    "peak_voltage": (_lt("peak voltage (V)")),
+    "saturation_time_s": (_lt("time saturated (s)")),
+    "fall_time_s": (_lt("fall time (s)")),
+    "final_x_m": (_lt("final x (m)")),
+    "final_y_m": (_lt("final y (m)")),
+    "fell": (_lt("fell")),
 }
 WORST = 10
 
@@ -122,7 +122,7 @@ def _figures(
         v = v[np.isfinite(v)]
         if v.size:
             ax.hist(v, bins=min(30, max(5, v.size // 5)))
-        ax.set_xlabel(tr(*_LABELS[m], lang))
+        ax.set_xlabel(_LABELS[m].text(lang))
     fig.suptitle(_t("Metrics over the robots", lang))
     fig.tight_layout()
     name = f"histograms{sfx}.png"
@@ -147,8 +147,8 @@ def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
     desc = spec.description_fr if lang == "fr" and spec.description_fr else spec.description_en
     s = summary["status"]
     lo, hi = summary["p_up_wilson95"]
-    kinds = {"monte_carlo": ("Monte Carlo", "Monte-Carlo"), "sweep": ("grid sweep", "balayage"),
-             "region": ("region of attraction", "région d'attraction")}  # fmt: skip
+    kinds = {"monte_carlo": (_lt("Monte Carlo")), "sweep": (_lt("grid sweep")),
+             "region": (_lt("region of attraction"))}  # fmt: skip
     parts = [
         "<!DOCTYPE html>",
         f'<html lang="{lang}">',
@@ -160,15 +160,16 @@ def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
         f'<p><a href="{other}">{"English" if lang == "fr" else "Français"}</a></p>',
         f"<h1>{_t('Study', lang)} {e(spec.name)}</h1>",
         f"<p>{e(desc)}</p>" if desc else "",
-        f"<p>{_t('Kind', lang)}: {tr(*kinds[spec.kind], lang)}; "
+        f"<p>{_t('Kind', lang)}: {kinds[spec.kind].text(lang)}; "
         f"{_t('base scenario', lang)}: {e(spec.base.name)} "
         f"({spec.base.config.duration:g} s); "
         f"{_t('varied', lang)}: {e(', '.join(spec.input_columns))}</p>",
         f"<h2>{_t('Outcome', lang)}</h2>",
         f"<p>{summary['robots']} {_t('robots', lang)}: {s['ok']} "
-        f"{_t('stayed up', lang)}, {s['fell']} {_t('fell', lang)}, "
-        f"{s['diverged']} {_t('diverged', lang)}, {s['invalid']} "
-        f"{_t('invalid inputs', lang)}. "
+        f"{_pt('count of robots', 'stayed up', lang)}, "
+        f"{s['fell']} {_pt('count of robots', 'fell', lang)}, "
+        f"{s['diverged']} {_pt('count of robots', 'diverged', lang)}, "
+        f"{s['invalid']} {_t('invalid inputs', lang)}. "
         f"{_t('Probability of staying up', lang)}: "
         f"{summary['p_up']:.3f} (95 %: {lo:.3f}-{hi:.3f}).</p>",
     ]
