@@ -39,7 +39,7 @@ import numpy as np
 from geeros import validation as check
 from geeros.errors import ParameterError, RigidBodyWarning
 from geeros.fileio import load_toml_input, write_text_atomic
-from geeros.i18n import _t
+from geeros.i18n import _t, language
 
 
 @dataclass(frozen=True)
@@ -87,7 +87,9 @@ class ParameterSpec:
             If ``value`` is not a number, is NaN or infinite, or is outside the range.
         """
         # The type through the validation layer; the range here, with the meaning and unit.
-        v = check.number(value, f"parameter {self.name}", finite=False, error=ParameterError)
+        v = check.number(
+            value, _t("parameter {name}", name=self.name), finite=False, error=ParameterError
+        )
         ok = (
             math.isfinite(v)
             and v <= self.high
@@ -96,14 +98,13 @@ class ParameterSpec:
         if not ok:
             raise ParameterError(
                 _t(
-                    "parameter {name} = {value!r} is outside its allowed range {self} "
-                    "({meaning_en}, {unit})",
+                    "parameter {name} = {value!r} is outside its allowed range {range} "
+                    "({meaning}, {unit})",
                     name=self.name,
                     value=value,
-                    self=self.range_text(),
-                    meaning_en=self.meaning_en,
+                    range=self.range_text(),
+                    meaning=self.meaning_fr if language() == "fr" else self.meaning_en,
                     unit=self.unit,
-                    meaning_fr=self.meaning_fr,
                 )
             )
         return v

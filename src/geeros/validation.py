@@ -281,8 +281,7 @@ def array(
                 "{path} = {value} must be finite{value2}",
                 path=path,
                 value=show(value),
-                value2=' and ' + rng if rng else '',
-                value3=' et ' + rng if rng else ''
+                value2=_t(" and {rng}", rng=rng) if rng else "",
             ),
             error,
         )  # fmt: skip

@@ -18,7 +18,7 @@ from typing import TextIO
 
 from geeros import __version__
 from geeros.errors import GeerosInputError, RigidBodyWarning
-from geeros.i18n import _t, language, set_language
+from geeros.i18n import _lt, _t, set_language
 
 #: Command modules, in the order their commands appear in ``--help``.
 COMMAND_MODULES = (
@@ -33,29 +33,31 @@ COMMAND_MODULES = (
 )
 
 
-# argparse's own words, in French (argparse looks them up through gettext at call time).
-_ARGPARSE_FR = {
-    "usage: ": "utilisation : ",
-    "positional arguments": "arguments positionnels",
-    "options": "options",
-    "show this help message and exit": "afficher cette aide et quitter",
-    "show program's version number and exit": "afficher la version et quitter",
-    "invalid choice: %(value)r (choose from %(choices)s)":
-        "choix invalide : %(value)r (valeurs possibles : %(choices)s)",
-    "the following arguments are required: %s": "arguments obligatoires manquants : %s",
-    "unrecognized arguments: %s": "arguments non reconnus : %s",
-    "expected one argument": "une valeur attendue",
-    "expected at least one argument": "au moins une valeur attendue",
-    "argument %(argument_name)s: %(message)s": "argument %(argument_name)s : %(message)s",
-    "invalid %(type)s value: %(value)r": "valeur %(type)s invalide : %(value)r",
-    "ambiguous option: %(option)s could match %(matches)s":
-        "option ambiguë : %(option)s peut désigner %(matches)s",
-    "not allowed with argument %s": "incompatible avec l'argument %s",
-}  # fmt: skip
+# argparse's own words, catalogue messages (argparse looks them up through gettext at call time).
+_ARGPARSE = {
+    text.msgid: text
+    for text in (
+        _lt("usage: "),
+        _lt("positional arguments"),
+        _lt("options"),
+        _lt("show this help message and exit"),
+        _lt("show program's version number and exit"),
+        _lt("invalid choice: %(value)r (choose from %(choices)s)"),
+        _lt("the following arguments are required: %s"),
+        _lt("unrecognized arguments: %s"),
+        _lt("expected one argument"),
+        _lt("expected at least one argument"),
+        _lt("argument %(argument_name)s: %(message)s"),
+        _lt("invalid %(type)s value: %(value)r"),
+        _lt("ambiguous option: %(option)s could match %(matches)s"),
+        _lt("not allowed with argument %s"),
+    )
+}
 
 
 def _argparse_gettext(text: str) -> str:
-    return _ARGPARSE_FR.get(text, text) if language() == "fr" else text
+    known = _ARGPARSE.get(text)
+    return text if known is None else str(known)
 
 
 argparse._ = _argparse_gettext  # type: ignore[attr-defined]

@@ -27,7 +27,7 @@ import numpy as np
 from geeros.cli.common import add_equations_option, add_param_options, params_from_args
 from geeros.errors import GeerosInputError
 from geeros.fileio import json_text, write_text_atomic
-from geeros.i18n import _t
+from geeros.i18n import _t, language
 from geeros.params import ParameterSet
 
 FORMATS_EQ = ("text", "latex", "markdown")
@@ -60,7 +60,7 @@ def parse_assignments(items: Iterable[str], allowed: Sequence[str], option: str,
         On a malformed item, an unknown or repeated name, or a value that is not a finite
         number; the message names the item and lists the allowed names.
     """
-    en, fr = noun
+    noun_text = noun[1] if language() == "fr" else noun[0]
     out: dict[str, float] = {}
     for item in items:
         name, sep, text = item.partition("=")
@@ -73,19 +73,14 @@ def parse_assignments(items: Iterable[str], allowed: Sequence[str], option: str,
             ))  # fmt: skip
         if name not in allowed:
             raise GeerosInputError(_t(
-                "unknown {en} {name!r}; known: {allowed}",
-                en=en,
+                "unknown {noun} {name!r}; known: {allowed}",
+                noun=noun_text,
                 name=name,
                 allowed=', '.join(allowed),
-                fr=fr
             ))  # fmt: skip
         if name in out:
-            raise GeerosInputError(_t(
-                "{en} {name} is given twice",
-                en=en,
-                name=name,
-                option=option
-            ))  # fmt: skip
+            raise GeerosInputError(_t("{noun} {name} is given twice", noun=noun_text,
+                                      name=name))  # fmt: skip
         try:
             value = float(text)
         except ValueError:
@@ -94,13 +89,8 @@ def parse_assignments(items: Iterable[str], allowed: Sequence[str], option: str,
         else:
             ok = math.isfinite(value)
         if not ok:
-            raise GeerosInputError(_t(
-                "{en} {name}: {text!r} is not a finite number",
-                en=en,
-                name=name,
-                text=text,
-                option=option
-            ))  # fmt: skip
+            raise GeerosInputError(_t("{noun} {name}: {text!r} is not a finite number",
+                                      noun=noun_text, name=name, text=text))  # fmt: skip
         out[name] = value
     return out
 

@@ -316,38 +316,32 @@ def rigid_inertias(params: ParameterSet) -> tuple[tuple[float, float, float], fl
     i, j = (n for n in range(3) if n != k)
     given = f"J_roll = {J_roll:g}, J_theta = {params.J_theta:g}, J_psi = {params.J_psi:g} kg m^2"
     if moved:
-        given_en = (
-            f"{given}, less {moved:g} from J_roll and J_psi since J_Wd = {J_Wd:g} is below"
-            f" J_W/2 = {params.J_W / 2:g}, a thin disc's"
+        given = _t(
+            "{given}, less {moved:g} from J_roll and J_psi since J_Wd = {J_Wd:g} is below"
+            " J_W/2 = {half:g}, a thin disc's",
+            given=given,
+            moved=moved,
+            J_Wd=J_Wd,
+            half=params.J_W / 2,
         )
-        given_fr = (
-            f"{given}, moins {moved:g} sur J_roll et J_psi car J_Wd = {J_Wd:g} est sous"
-            f" J_W/2 = {params.J_W / 2:g}, celle d'un disque mince"
-        )
-    else:
-        given_en = given_fr = given
     need_roll = params.J_theta - params.J_psi + 2 * moved
-    hint_en = hint_fr = ""
+    hint = ""
     if names[k] == "J_theta":
-        hint_en = f"; J_roll >= {need_roll:g} is needed (or --preset rigid)"
-        hint_fr = f" ; il faut J_roll >= {need_roll:g} (ou --preset rigid)"
+        hint = _t("; J_roll >= {need_roll:g} is needed (or --preset rigid)", need_roll=need_roll)
         if J_roll == params.J_psi:
-            hint_en += ". The seed's J_roll = J_psi (eq. 56) is not a rigid body's"
-            hint_fr += ". Le J_roll = J_psi du document (éq. 56) n'est pas celui d'un corps rigide"
+            hint += _t(". The seed's J_roll = J_psi (eq. 56) is not a rigid body's")
     raise ParameterError(
         _t(
-            "MuJoCo simulates rigid bodies only, and the body's inertia ({given_en}) is not one: "
+            "MuJoCo simulates rigid bodies only, and the body's inertia ({given}) is not one: "
             "{names} = {body:g} must be positive and at most {names2} + {names3} = "
-            "{value:g}{hint_en}",
-            given_en=given_en,
+            "{value:g}{hint}",
+            given=given,
             names=names[k],
             body=body[k],
             names2=names[i],
             names3=names[j],
             value=body[i] + body[j],
-            hint_en=hint_en,
-            given_fr=given_fr,
-            hint_fr=hint_fr,
+            hint=hint,
         )
     )
 

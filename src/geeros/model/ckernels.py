@@ -103,7 +103,11 @@ def load() -> ctypes.CDLL | None:
     try:
         lib = build((SOURCE,), "geeros-kernels")
     except OSError as exc:
-        warnings.warn(f"C kernels unavailable, using NumPy (slower): {exc}", stacklevel=2)
+        from geeros.i18n import _t
+
+        warnings.warn(
+            _t("C kernels unavailable, using NumPy (slower): {exc}", exc=exc), stacklevel=2
+        )
         return None
     models = [
         f"{prefix}{variant}" for prefix in ("", "seed_") for variant in ("rigid", "inductance")

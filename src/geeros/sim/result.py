@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from geeros.fileio import atomic_write
-from geeros.i18n import _t
+from geeros.i18n import _pt, _t
 
 #: The tilt above which a robot is not yet settled, deg (``settling_time_s``).
 SETTLE_DEG = 1.0
@@ -308,7 +308,7 @@ class SimResult:
             _t("  status: ")
             + ", ".join(f"{s} {c}" for s, c in zip(statuses, counts, strict=True)),
             _t("  events: ")
-            + (", ".join(f"{k} {c}" for k, c in kinds.items()) or _t("none")),
+            + (", ".join(f"{k} {c}" for k, c in kinds.items()) or _pt("events", "none")),
         ]  # fmt: skip
         keys = [k for k in ("controller", "equations", "seed") if k in self.meta]
         if keys:
