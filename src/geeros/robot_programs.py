@@ -120,6 +120,14 @@ class LabProgram:
         """The names of the keys read."""
         return tuple(a.key for a in self.accepted)
 
+    @property
+    def summary(self) -> str:
+        """The one-line summary in the current language (data, like the parameter table's
+        meanings: the catalogue holds the messages, this table its own two columns)."""
+        from geeros.i18n import language
+
+        return self.summary_fr if language() == "fr" else self.summary_en
+
 
 def _sent(*items: tuple[str, int, str]) -> tuple[SentKey, ...]:
     return tuple(SentKey(*i) for i in items)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from geeros.cli.common import add_equations_option
 from geeros.errors import GeerosInputError
-from geeros.i18n import _t, tr
+from geeros.i18n import _t
 
 LOG_LEVELS = ("debug", "info", "warning", "error")
 
@@ -30,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )  # fmt: skip
     from geeros.robot_programs import DEFAULT_PROGRAM, PROGRAMS
 
-    lines = "\n".join(f"  {name:8} {prog.maker}: {tr(prog.summary_en, prog.summary_fr)}"
+    lines = "\n".join(f"  {name:8} {prog.maker}: {prog.summary}"
                        for name, prog in PROGRAMS.items())  # fmt: skip
     p.epilog = _t("programs (--program):") + "\n" + lines
     p.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -121,8 +121,7 @@ def run(args: argparse.Namespace) -> int:
         from geeros.robot_programs import PROGRAMS
 
         listing = "\n".join(
-            f"  {n:8} {PROGRAMS[n].maker}: {tr(PROGRAMS[n].summary_en, PROGRAMS[n].summary_fr)}"
-            for n in cat.programs
+            f"  {n:8} {PROGRAMS[n].maker}: {PROGRAMS[n].summary}" for n in cat.programs
         )
         raise GeerosInputError(
             _t(

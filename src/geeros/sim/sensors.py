@@ -218,12 +218,12 @@ class SensorConfig:
             )
         for name, ok in checks.items():
             if not ok:
-                extra = f" (1 to {MAX_SPEED_WINDOW} periods)" if name == "window" else ""
+                extra = _t(" (1 to {n} periods)", n=MAX_SPEED_WINDOW) if name == "window" else ""
                 raise GeerosInputError(
                     _t(
-                        "sensors.{name} = {self!r} is out of range{extra}",
+                        "sensors.{name} = {value!r} is out of range{extra}",
                         name=name,
-                        self=getattr(self, name),
+                        value=getattr(self, name),
                         extra=extra,
                     )
                 )
@@ -233,8 +233,6 @@ class SensorConfig:
                 isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v < 1.0
                 for v in phases
             ):
-                from geeros.i18n import _t
-
                 raise GeerosInputError(
                     _t(
                         "sensors.clock_phases = {clock_phases!r} must be two numbers in [0, 1)",

@@ -24,7 +24,7 @@ from geeros.fileio import (
     temp_dir_beside,
     write_marker,
 )
-from geeros.i18n import _lt, _pt, _t, tr
+from geeros.i18n import _lt, _pt, _t
 from geeros.study.chunk import METRICS
 from geeros.study.runner import wilson
 from geeros.study.spec import StudySpec
