@@ -24,6 +24,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import errno
+import gc
 import json
 import logging
 import math
@@ -575,6 +576,12 @@ class TwinServer:
         self.port = site.port
         self.twin.add_listener(self.hub)
         self.twin.start_loop()
+        # Every object alive now (the imported libraries, the catalogues, a test runner's
+        # whole heap) moves to the collector's permanent generation: a full collection
+        # triggered by the traffic then scans only what serving allocates, instead of
+        # stalling the event loop (and every client's frames) for a scan of the heap.
+        gc.collect()
+        gc.freeze()
 
     async def stop(self) -> None:
         """Close every connection, stop the twin's loop (a recording is saved)."""

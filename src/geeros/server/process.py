@@ -36,6 +36,7 @@ import concurrent.futures
 import contextlib
 import dataclasses
 import functools
+import gc
 import itertools
 import logging
 import logging.handlers
@@ -512,6 +513,11 @@ def _child_main(
         return
     forwarder._twin.append(twin)
     twin.add_listener(forwarder)
+    # The simulation and the libraries are built: freeze them out of the collector's scans,
+    # so that a full collection in the loop's thread costs what the ticks allocate, not a
+    # scan of every object imported (a 6-million-object heap takes 0.5 s to scan).
+    gc.collect()
+    gc.freeze()
     out.put(("ready", twin.frame, twin.settings))
     receiver = threading.Thread(target=_receive, args=(twin, commands, forwarder, control),
                                 name="geeros-twin-commands", daemon=True)  # fmt: skip
