@@ -17,7 +17,7 @@ older in-place pairs ``tr("english", "français")`` into catalogue calls.
 'erreur'
 >>> set_language("en"); _t("error")
 'error'
->>> _t("{path} = {value!r} must be a string", "fr", path="name", value=3)
+>>> _t("{path} = {value} must be a string", "fr", path="name", value=3)
 'name = 3 doit être une chaîne'
 """
 
