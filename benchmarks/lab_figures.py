@@ -18,27 +18,20 @@ from __future__ import annotations
 import argparse
 import math
 import warnings
-from typing import Any
 
 import numpy as np
 
-from geeros.labs import frequency_response, motor_figures, speed_pid_closed_loop
+from geeros.labs import (
+    frequency_response,
+    measured_bode_point,
+    motor_figures,
+    run_program,
+    speed_pid_closed_loop,
+)
 from geeros.params import preset
 from geeros.server.twin import Twin, TwinSettings, make_core
 
 WAIT = 500
-
-
-def _run(tw: Twin, ticks: int, msg: dict[str, Any] | None) -> list[dict[str, str]]:
-    rows = []
-    for _ in range(ticks):
-        k = tw.stats.ticks
-        if msg is not None and k % 10 == 0:
-            tw.submit("ws", message=msg).result()
-        tw.run_ticks(1)
-        if k % tw.robot_every == 0:
-            rows.append(dict(tw.frame.ws))
-    return rows
 
 
 def _col(rows: list[dict[str, str]], key: str) -> np.ndarray:
@@ -75,18 +68,12 @@ def main() -> None:
     for f in (0.2, 0.5, 1.0, 2.0, 5.0):
         tw = Twin(make_core, TwinSettings(**{**settings.__dict__, "program": "tension"}))
         sine = {"typeSignal": 1, "offset": 0, "amplitude": 3, "frequence": f, "moteurint": 0}
-        rows = _after_wait(_run(tw, WAIT + 100 + round(max(4 / f, 2.0) / 0.01), sine))
-        t, u, w = (_col(rows, k) for k in ("Temps", "Consigne", "omegaDroit"))
-        keep = t > 1.0
-        X = np.c_[np.sin(2 * np.pi * f * t[keep]), np.cos(2 * np.pi * f * t[keep]),
-                  np.ones(keep.sum())]  # fmt: skip
-        a = np.linalg.lstsq(X, u[keep], rcond=None)[0]
-        b = np.linalg.lstsq(X, w[keep], rcond=None)[0]
-        h = complex(b[0], b[1]) / complex(a[0], a[1])
+        rows = run_program(tw, WAIT + 100 + round(max(4 / f, 2.0) / 0.01), sine)
+        h = measured_bode_point(rows, f, skip_s=1.0)
         th = frequency_response(p, [f])[0]
         first = fig.K_radps_per_V / complex(1, 2 * math.pi * f * fig.tau_s)
-        print(f"  {f:4.1f} | {th.gain:.3f}, {th.phase_deg:6.1f} | {abs(h):.3f}, "
-              f"{math.degrees(math.atan2(h.imag, h.real)):6.1f} | {abs(first):.3f}, "
+        print(f"  {f:4.1f} | {th.gain:.3f}, {th.phase_deg:6.1f} | {h.gain:.3f}, "
+              f"{h.phase_deg:6.1f} | {abs(first):.3f}, "
               f"{math.degrees(math.atan2(first.imag, first.real)):6.1f}")  # fmt: skip
 
     import control
@@ -100,7 +87,7 @@ def main() -> None:
     tw = Twin(make_core, TwinSettings(**{**settings.__dict__, "program": "vitesse"}))
     msg = {"typeSignal": 0, "offset": 5, "amplitude": 0, "frequence": 0, "moteurint": 0,
            "Kp": 0.25, "Ki": 5, "Kd": 0}  # fmt: skip
-    rows = _after_wait(_run(tw, WAIT + n, msg))
+    rows = _after_wait(run_program(tw, WAIT + n, msg))
     w = _col(rows, "omegaDroit")
     tt = np.arange(len(w)) * 0.02
     print("speed-PID step 5 rad/s (Kp 0.25, Ki 5): overshoot %, peak s, settling (2 %) s")
@@ -110,10 +97,10 @@ def main() -> None:
           + ", ".join(f"{s.real:.1f}{s.imag:+.1f}j" for s in s_dom))  # fmt: skip
 
     tw = Twin(make_core, TwinSettings(**{**settings.__dict__, "program": "angle"}))
-    _run(tw, WAIT + 1, None)
+    run_program(tw, WAIT + 1, None)
     tw.submit("start").result()
-    _run(tw, 100, {"_crc": 0})
-    rows = _run(tw, 800, {"psiref": 30, "vref": 0, "_crc": 0})
+    run_program(tw, 100, {"_crc": 0})
+    rows = run_program(tw, 800, {"psiref": 30, "vref": 0, "_crc": 0})
     ang = _col(rows, "Angle")
     t = np.arange(len(ang)) * 0.1
     t90 = t[int(np.argmax(ang >= 27))]
@@ -124,7 +111,7 @@ def main() -> None:
           f"(30 x 0.14 / W = {30 * 0.14 / p.W:.2f})")  # fmt: skip
 
     tw = Twin(make_core, TwinSettings(**{**settings.__dict__, "program": "boules"}))
-    rows = _after_wait(_run(tw, WAIT + 300, {"vref": 20, "xiref": 0, "_crc": 0}))
+    rows = _after_wait(run_program(tw, WAIT + 300, {"vref": 20, "xiref": 0, "_crc": 0}))
     v = _col(rows, "Vitesse longitudinale")
     t = np.arange(len(v)) * 0.1
     print(f"ball casters 20 cm/s: 90 % at {t[int(np.argmax(v >= 0.18))]:.1f} s, "

@@ -15,7 +15,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from geeros.labs import frequency_response, motor_figures, speed_pid_closed_loop
+from geeros.labs import (
+    frequency_response,
+    measured_bode_point,
+    motor_figures,
+    run_program,
+    speed_pid_closed_loop,
+)
 from geeros.params import preset
 from geeros.robot_programs import PROGRAMS, foreign_keys, unknown_keys
 from geeros.server.programs.base import VALUE_LIMIT
@@ -37,22 +43,6 @@ def twin(program: str, tmp_path: Any) -> Twin:
     return Twin(make_core, TwinSettings(program=program), record_dir=tmp_path)
 
 
-def run(tw: Twin, ticks: int, keepalive: dict[str, Any] | None = None) -> list[dict[str, str]]:
-    """Run ``ticks`` ticks; the /ws messages the twin emitted (one per send period).
-
-    ``keepalive``: a message sent every 100 ms, as MyViz does, so the timeout never fires.
-    """
-    out = []
-    for _ in range(ticks):
-        k = tw.stats.ticks
-        if keepalive is not None and k % 10 == 0:
-            tw.submit("ws", message=keepalive).result()
-        tw.run_ticks(1)
-        if k % tw.robot_every == 0:
-            out.append(dict(tw.frame.ws))
-    return out
-
-
 def column(rows: list[dict[str, str]], key: str) -> np.ndarray:
     return np.array([float(r[key]) for r in rows])
 
@@ -63,7 +53,7 @@ def column(rows: list[dict[str, str]], key: str) -> np.ndarray:
 @pytest.mark.parametrize("program", list(PROGRAMS))
 def test_each_program_sends_exactly_its_keys_with_its_decimals(program: str, tmp_path) -> None:
     tw = twin(program, tmp_path)
-    rows = run(tw, 600)
+    rows = run_program(tw, 600)
     info = PROGRAMS[program]
     assert tw.robot_every == round(info.send_period_s / 0.01)
     for row in rows:
@@ -88,7 +78,7 @@ def test_start_up_wait_temps_climbs_to_5_s_then_restarts_at_0_02(tmp_path) -> No
     # first control step reads 0.02 s; commands received during the wait are stored.
     tw = twin("tension", tmp_path)
     tw.submit("ws", message={"offset": 2, "moteurint": 0}).result()
-    rows = run(tw, 520, keepalive={"_crc": 0})
+    rows = run_program(tw, 520, keepalive={"_crc": 0})
     temps = column(rows, "Temps")
     k = int(np.argmax(np.diff(temps) < 0)) + 1
     assert temps[k - 1] == pytest.approx(4.98) and temps[k] == pytest.approx(0.02)
@@ -101,13 +91,13 @@ def test_timeout_zeroes_the_motors_keeps_the_generator_and_any_json_restarts_it(
 ) -> None:
     tw = twin("tension", tmp_path)
     tw.submit("ws", message={"offset": 3, "moteurint": 2}).result()
-    run(tw, WAIT_TICKS + 100, keepalive={"_crc": 0})  # a message with no program key
+    run_program(tw, WAIT_TICKS + 100, keepalive={"_crc": 0})  # a message with no program key
     assert tw.frame.tick["V_RD"] > 2.9 and tw.frame.tick["V_RG"] > 2.9
-    rows = run(tw, 250)  # 2.5 s of silence: 0 V after 2 s, Consigne still shown
+    rows = run_program(tw, 250)  # 2.5 s of silence: 0 V after 2 s, Consigne still shown
     assert tw.frame.tick["V_RD"] == 0.0 and tw.frame.tick["V_RG"] == 0.0
     assert rows[-1]["Consigne"] == "3.00"
     tw.submit("ws", message={"anything": None}).result()  # valid JSON: timeout restarts
-    run(tw, 1)
+    run_program(tw, 1)
     assert tw.frame.tick["V_RD"] > 2.9
 
 
@@ -204,23 +194,6 @@ def test_motor_time_constant_and_speed_per_volt_on_the_stand(tmp_path) -> None:
     )
 
 
-def fit_sine(t: np.ndarray, y: np.ndarray, f: float) -> complex:
-    """Least-squares phasor of ``y`` at ``f`` (with an offset)."""
-    X = np.c_[np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t), np.ones_like(t)]
-    a = np.linalg.lstsq(X, y, rcond=None)[0]
-    return complex(a[0], a[1])
-
-
-def bode_point(rows: list[dict[str, str]], f: float, skip_s: float) -> tuple[float, float]:
-    t, u, w = column(rows, "Temps"), column(rows, "Consigne"), column(rows, "omegaDroit")
-    keep = np.zeros(len(t), bool)
-    start = int(np.argmax(np.diff(t) < 0)) + 1  # the first control step
-    keep[start:] = True
-    keep &= t > skip_s
-    h = fit_sine(t[keep], w[keep], f) / fit_sine(t[keep], u[keep], f)
-    return abs(h), math.degrees(math.atan2(h.imag, h.real))
-
-
 @pytest.mark.parametrize("f", [0.5, 1.0, 2.0])
 def test_tension_sine_matches_the_models_frequency_response(f: float, tmp_path) -> None:
     # docs/labs.md: a 3 V sine on the right motor; gain and phase of omegaDroit against
@@ -230,11 +203,11 @@ def test_tension_sine_matches_the_models_frequency_response(f: float, tmp_path) 
     # stay far below: about 0.5 % and 0.1 deg).
     tw = twin("tension", tmp_path)
     sine = {"typeSignal": 1, "offset": 0, "amplitude": 3, "frequence": f, "moteurint": 0}
-    rows = run(tw, WAIT_TICKS + 100 + round(4 / f / 0.01), keepalive=sine)
-    gain, phase = bode_point(rows, f, skip_s=1.0)
+    rows = run_program(tw, WAIT_TICKS + 100 + round(4 / f / 0.01), keepalive=sine)
+    measured = measured_bode_point(rows, f, skip_s=1.0)
     theory = frequency_response(preset(), [f])[0]
-    assert gain == pytest.approx(theory.gain, rel=0.02)
-    assert phase == pytest.approx(theory.phase_deg, abs=3.0)
+    assert measured.gain == pytest.approx(theory.gain, rel=0.02)
+    assert measured.phase_deg == pytest.approx(theory.phase_deg, abs=3.0)
 
 
 def test_speed_pid_step_matches_the_closed_loop_model(tmp_path) -> None:
@@ -243,7 +216,7 @@ def test_speed_pid_step_matches_the_closed_loop_model(tmp_path) -> None:
     tw = twin("vitesse", tmp_path)
     msg = {"typeSignal": 0, "offset": 5, "amplitude": 0, "frequence": 0, "moteurint": 0,
            "Kp": 0.25, "Ki": 5, "Kd": 0}  # fmt: skip
-    rows = run(tw, WAIT_TICKS + 200, keepalive=msg)
+    rows = run_program(tw, WAIT_TICKS + 200, keepalive=msg)
     temps = column(rows, "Temps")
     start = int(np.argmax(np.diff(temps) < 0)) + 1
     w = column(rows, "omegaDroit")[start:]
@@ -265,9 +238,9 @@ def test_heading_step_settles_to_the_set_point(tmp_path) -> None:
     # lab-programs.md 5: psimes (Angle) follows psiref; the body turns by psiref * W_prog / W
     # (the program's W = 0.14 m against the preset's 0.17 m), to the right (program sign).
     tw = twin("angle", tmp_path)
-    run(tw, WAIT_TICKS + 1)
+    run_program(tw, WAIT_TICKS + 1)
     tw.submit("start").result()
-    rows = run(tw, 800, keepalive={"psiref": 30, "vref": 0, "_crc": 0})
+    rows = run_program(tw, 800, keepalive={"psiref": 30, "vref": 0, "_crc": 0})
     angle = column(rows, "Angle")
     assert np.all(np.abs(angle[-30:] - 30.0) < 0.5)  # the last 3 s within 0.5 deg
     assert rows[-1]["consigne_psi"] == "30.00"
@@ -286,7 +259,7 @@ def test_casters_follow_the_speed_set_point_and_kd_multipliers_do_nothing(tmp_pa
     for kd in (1.0, 2.0):
         tw = twin("boules", tmp_path)
         msg = {"vref": 20, "xiref": 30, "Kd2ref": kd, "Kdxi2ref": kd, "_crc": 0}
-        rows = run(tw, WAIT_TICKS + 400, keepalive=msg)
+        rows = run_program(tw, WAIT_TICKS + 400, keepalive=msg)
         results.append(rows[-1])
         v = column(rows[-10:], "Vitesse longitudinale")
         assert np.all(np.abs(v - 0.20) < 0.02)  # the PI holds 0.2 m/s (counts: 0.0035 m/s)

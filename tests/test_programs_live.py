@@ -12,7 +12,6 @@ import asyncio
 import itertools
 import json
 import logging
-import math
 import re
 import time
 from pathlib import Path
@@ -22,7 +21,7 @@ import numpy as np
 import pytest
 from websockets.asyncio.client import connect
 
-from geeros.labs import frequency_response
+from geeros.labs import frequency_response, measured_bode_point
 from geeros.params import preset
 from geeros.robot_programs import PROGRAMS
 from tests.test_server_live import cockpit, run, serving
@@ -114,22 +113,10 @@ def test_tension_through_ws_keys_period_bode_point_timeout_and_logs(
                 check_format("tension", rows)
                 check_period("tension", dash, t0, t1)
                 # One Bode point from the strings received.
-                t = np.array([float(r["Temps"]) for r in rows])
-                start = int(np.argmax(np.diff(t) < 0)) + 1
-                sel = slice(start, None)
-                t, u, w = (np.array([float(r[k]) for r in rows])[sel]
-                           for k in ("Temps", "Consigne", "omegaDroit"))  # fmt: skip
-                keep = t > 1.0
-                X = np.c_[np.sin(2 * np.pi * f * t[keep]), np.cos(2 * np.pi * f * t[keep]),
-                          np.ones(keep.sum())]  # fmt: skip
-                a = np.linalg.lstsq(X, u[keep], rcond=None)[0]
-                b = np.linalg.lstsq(X, w[keep], rcond=None)[0]
-                h = complex(b[0], b[1]) / complex(a[0], a[1])
+                measured = measured_bode_point(rows, f, skip_s=1.0)
                 theory = frequency_response(preset(), [f])[0]
-                assert abs(h) == pytest.approx(theory.gain, rel=0.02)
-                assert math.degrees(math.atan2(h.imag, h.real)) == pytest.approx(
-                    theory.phase_deg, abs=3.0
-                )
+                assert measured.gain == pytest.approx(theory.gain, rel=0.02)
+                assert measured.phase_deg == pytest.approx(theory.phase_deg, abs=3.0)
                 # Timeout: 2 s without a message, the motor at 0 V; Consigne still shown.
                 dash.sending = False
                 await asyncio.sleep(2.6)

@@ -16,6 +16,10 @@ measurement, so that the twin's ``/ws`` figures can be checked against it
 * :func:`speed_pid_closed_loop`: AsservissementVitesse2.py's PI (``Kd = 0``, unsaturated)
   around it, from the speed set-point to the measured speed.
 
+And the measured side, the same for the twin and a MyViz export of the robot:
+:func:`run_program` (a twin stepped as a dashboard would keep it alive, its ``/ws``
+messages) and :func:`measured_bode_point` (the gain and phase those messages give).
+
 >>> from geeros.params import preset
 >>> fig = motor_figures(preset())
 >>> round(fig.tau_s * 1000, 1), round(fig.K_radps_per_V, 3)
@@ -95,3 +99,73 @@ def speed_pid_closed_loop(params: ParameterSet, Kp: float, Ki: float,
     C = control.tf([Kp, Ki * dt - Kp], [1.0, -1.0], dt)
     loop = C * measured_speed_model(params, dt)
     return control.feedback(loop, 1)
+
+
+def run_program(twin: Any, ticks: int, keepalive: dict[str, Any] | None = None
+                ) -> list[dict[str, str]]:  # fmt: skip
+    """Step a twin ``ticks`` periods; the ``/ws`` messages it sent (one per send period).
+
+    Parameters
+    ----------
+    twin : geeros.server.twin.Twin
+        A twin whose loop is not running (stepped here with ``run_ticks``).
+    ticks : int
+        Control periods to run.
+    keepalive : dict, optional
+        A ``/ws`` message given every 100 ms, as MyViz resends its controls, so that the
+        program's 2 s timeout never fires; ``None``: nothing sent.
+
+    Returns
+    -------
+    list of dict
+        The program's messages, keys to the strings it formats.
+    """
+    out = []
+    for _ in range(ticks):
+        k = twin.stats.ticks
+        if keepalive is not None and k % 10 == 0:
+            twin.submit("ws", message=keepalive).result()
+        twin.run_ticks(1)
+        if k % twin.robot_every == 0:
+            out.append(dict(twin.frame.ws))
+    return out
+
+
+def _phasor(t: np.ndarray, y: np.ndarray, f: float) -> complex:
+    # Least-squares phasor of y at f, with an offset.
+    X = np.c_[np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t), np.ones_like(t)]
+    a = np.linalg.lstsq(X, y, rcond=None)[0]
+    return complex(a[0], a[1])
+
+
+def measured_bode_point(rows: list[dict[str, Any]], f: float, skip_s: float = 1.0,
+                        signal: str = "omegaDroit") -> FrequencyPoint:  # fmt: skip
+    """The Bode point of ``signal`` against ``Consigne`` in CommandeEnTension2's messages.
+
+    The messages before the program's control starts (``Temps`` restarts after the 5 s
+    wait) and the first ``skip_s`` seconds of control (the transient) are left out; the
+    rest is fitted with a sine at ``f`` plus an offset, by least squares.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The ``/ws`` messages (``Temps``, ``Consigne``, ``signal``; strings or numbers).
+    f : float
+        The signal generator's frequency, Hz.
+    skip_s : float
+        Seconds of control left out at the start.
+    signal : str
+        The measured key (``omegaDroit`` or ``omegaGauche``).
+
+    Returns
+    -------
+    FrequencyPoint
+        Gain (rad/s per V) and phase (deg).
+    """
+    t, u, y = (np.array([float(r[k]) for r in rows]) for k in ("Temps", "Consigne", signal))
+    resets = np.flatnonzero(np.diff(t) < 0)
+    start = int(resets[0]) + 1 if resets.size else 0  # the first control step
+    keep = np.arange(len(t)) >= start
+    keep &= t > skip_s
+    h = _phasor(t[keep], y[keep], f) / _phasor(t[keep], u[keep], f)
+    return FrequencyPoint(float(f), abs(h), math.degrees(math.atan2(h.imag, h.real)))

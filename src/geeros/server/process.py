@@ -416,6 +416,9 @@ class _Forwarder:
         if self.out.qsize() > MAX_PENDING_FRAMES:
             self.frames_dropped += 1  # the server is not reading: keep the period
             return
+        self._put_frame(frame, robot, state)
+
+    def _put_frame(self, frame: Frame, robot: bool, state: bool) -> None:
         twin = self._twin[0]
         stats = dataclasses.replace(twin.stats, late_histogram=list(twin.stats.late_histogram))
         self.out.put(("frame", frame, robot, state, stats, twin.settings))
@@ -427,9 +430,7 @@ class _Forwarder:
         # The twin's latest frame goes first, sent to no client: a command's effect (a
         # switch's program and geometry, for the hello that follows it) is in the proxy's
         # frame and settings when its reply is read.
-        twin = self._twin[0]
-        stats = dataclasses.replace(twin.stats, late_histogram=list(twin.stats.late_histogram))
-        self.out.put(("frame", twin.frame, False, False, stats, twin.settings))
+        self._put_frame(self._twin[0].frame, False, False)
         exc = future.exception()
         if exc is None:
             self.out.put(("reply", ident, True, future.result()))
