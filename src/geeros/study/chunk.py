@@ -7,8 +7,12 @@ function. Today it groups the configurations that differ only in per-robot quant
 (parameters, initial state, gain multipliers and gains, push forces, payload masses) into
 one batch of :func:`geeros.sim.engine.simulate` (the compiled loop), which gives each robot
 the same result as a run on its own (``tests/test_study.py`` checks it bit for bit).
-A study records no signal at all (``record = Record(signals=())``): the engine streams
-each robot's metrics, so a chunk's memory grows with its robots, not robots x time.
+Signals: none unless the study asks (``[record]``, :class:`~geeros.study.spec.RecordSpec`):
+the batch's :class:`~geeros.sim.result.Record` then keeps the chosen signals of the chosen
+robots only, every ``every``-th tick; the others' metrics are streamed by the engine as it
+runs, so a chunk's memory grows with its robots (and its recorded robots x time), not with
+all its robots x time. :func:`run_chunk_recorded` returns those signals as a long table
+(:data:`SIGNAL_KEYS` then the signals), the layout of :meth:`SimResult.to_parquet`.
 
 Metrics per robot: those of :meth:`geeros.sim.result.SimResult.metrics`, plus the final
 position ``final_x_m``, ``final_y_m`` (m), and ``status`` (``ok``, ``fell``, ``diverged``,
@@ -24,13 +28,15 @@ from typing import Any
 import numpy as np
 
 from geeros.errors import GeerosInputError
-from geeros.study.spec import StudySpec, apply_inputs
+from geeros.study.spec import RecordSpec, StudySpec, apply_inputs
 
 #: Metric columns of a study's rows, in order (booleans as such, the rest float64).
 METRICS = ("max_tilt_deg", "settling_time_s", "speed_rms_error", "yaw_rate_rms_error",
            "peak_voltage", "saturation_time_s", "fell", "fall_time_s", "final_x_m",
            "final_y_m")  # fmt: skip
 STATUSES = ("ok", "fell", "diverged", "invalid")
+#: The first columns of a recorded signals table (then one column per signal).
+SIGNAL_KEYS = ("robot", "t")
 
 
 def metric_rows(result: Any) -> list[dict[str, Any]]:
@@ -87,8 +93,9 @@ def _blank(item: Any, name: str) -> Any:
     return (type(item).__name__, tuple((k, v) for k, v in vars(item).items() if k != name))
 
 
-def _merge(configs: Sequence[Any]) -> Any:
-    """One batch configuration from one-robot configurations of the same key."""
+def _merge(configs: Sequence[Any], record: Any = None) -> Any:
+    """One batch configuration from one-robot configurations of the same key (``record``:
+    its :class:`~geeros.sim.result.Record`, default none)."""
     from geeros.sim.disturbances import Payload, Push
     from geeros.sim.result import Record
 
@@ -100,7 +107,7 @@ def _merge(configs: Sequence[Any]) -> Any:
 
     changes: dict[str, Any] = {
         "n": n,
-        "record": Record(signals=()),
+        "record": Record(signals=()) if record is None else record,
         "params": [c.params for c in configs],
         "x0": np.vstack([np.asarray(c.x0, float).reshape(1, -1) for c in configs]),
         "robot_ids": np.concatenate([np.asarray(c.robot_ids, int) for c in configs]),
@@ -128,13 +135,18 @@ def _merge(configs: Sequence[Any]) -> Any:
     return first.with_overrides(**changes)
 
 
-def run_configs(configs: Sequence[Any | None]) -> list[dict[str, Any]]:
+def run_configs(configs: Sequence[Any | None], record: RecordSpec | None = None,
+                wanted: Sequence[bool] | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """Run one-robot configurations; one metric row each, in the same order.
 
     ``None`` stands for a robot whose inputs were refused (its row has status
     ``invalid``). Each configuration must carry ``robot_ids`` (its noise stream).
+    With ``record``, the row of each robot whose ``wanted`` is true also holds
+    ``"signals"``: ``{"t": times, name: values}`` (1-D, every ``record.every``-th tick),
+    exactly the samples of its run alone with the same :class:`~geeros.sim.result.Record`.
     """
     from geeros.sim.engine import simulate
+    from geeros.sim.result import Record
 
     rows: list[dict[str, Any] | None] = [None] * len(configs)
     groups: dict[str, list[int]] = {}
@@ -145,18 +157,29 @@ def run_configs(configs: Sequence[Any | None]) -> list[dict[str, Any]]:
             groups.setdefault(_batch_key(c), []).append(i)
     for members in groups.values():
         batch = [configs[i] for i in members]
+        keep = [j for j, i in enumerate(members) if record is not None and wanted is not None
+                and wanted[i]]  # fmt: skip
+        rec = None
+        if keep and record is not None:
+            rec = Record(signals=record.signals, robots=tuple(keep), every=record.every)
         try:
-            result = simulate(_merge(batch))
+            result = simulate(_merge(batch, rec))
         except GeerosInputError:
             # One robot's values refused by the engine: run them one by one to find it.
             if len(members) == 1:
                 rows[members[0]] = _invalid_row()
                 continue
-            for i, row in zip(members, run_configs(batch), strict=True):
+            sub = None if wanted is None else [wanted[i] for i in members]
+            for i, row in zip(members, run_configs(batch, record, sub), strict=True):
                 rows[i] = row
             continue
         for i, row in zip(members, metric_rows(result), strict=True):
             rows[i] = row
+        for col, j in enumerate(result.recorded if keep else ()):
+            row = rows[members[int(j)]]
+            assert row is not None
+            row["signals"] = {"t": result.t,
+                              **{k: v[:, col] for k, v in result.signals.items()}}  # fmt: skip
     return [r if r is not None else _invalid_row() for r in rows]
 
 
@@ -167,6 +190,23 @@ def run_chunk(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarr
     Returns the chunk's columns: ``robot``, the inputs, the metrics (:data:`METRICS`) and
     ``status``. Runs in a worker process (local scheduler) or a Dask worker.
     """
+    return run_chunk_recorded(spec, robots, inputs)[0]
+
+
+def run_chunk_recorded(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarray]
+                       ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:  # fmt: skip
+    """:func:`run_chunk`, and the signals of its robots that ``spec.record`` asks for.
+
+    Returns
+    -------
+    cols : dict of str to ndarray
+        As :func:`run_chunk`.
+    signals : dict of str to ndarray or None
+        ``None`` without ``[record]``; else a long table: ``robot`` (int64), ``t`` (s),
+        then one float64 column per recorded signal, rows by robot then time (no row for
+        a robot of the chunk that is not recorded, nor for an ``invalid`` one, which did
+        not run).
+    """
     base = base_config(spec)
     configs: list[Any | None] = []
     for j, k in enumerate(robots):
@@ -174,11 +214,23 @@ def run_chunk(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarr
             configs.append(robot_config(spec, base, {n: inputs[n][j] for n in inputs}, int(k)))
         except GeerosInputError:
             configs.append(None)
-    rows = run_configs(configs)
+    rec = spec.record
+    wanted = None if rec is None else rec.mask(robots).tolist()
+    rows = run_configs(configs, rec, wanted)
     cols: dict[str, np.ndarray] = {"robot": np.asarray(robots, np.int64)}
     for name, values in inputs.items():
         cols[name] = np.asarray(values, float)
     for m in METRICS:
         cols[m] = np.array([r[m] for r in rows], bool if m == "fell" else float)
     cols["status"] = np.array([r["status"] for r in rows], dtype=object)
-    return cols
+    if rec is None:
+        return cols, None
+    traces = [(int(k), r["signals"]) for k, r in zip(robots, rows, strict=True) if "signals" in r]
+    sig: dict[str, np.ndarray] = {
+        "robot": np.concatenate([np.full(len(s["t"]), k, np.int64) for k, s in traces]
+                                or [np.zeros(0, np.int64)]),
+    }  # fmt: skip
+    for name in ("t", *rec.signals):
+        sig[name] = np.concatenate([np.asarray(s[name], float) for _, s in traces]
+                                   or [np.zeros(0)])  # fmt: skip
+    return cols, sig

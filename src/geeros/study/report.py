@@ -3,8 +3,9 @@
 Figures (computed here, drawn with matplotlib, never shown): the region of attraction
 (region studies: each robot a point, up or fallen, on the two initial states), the
 probability of staying up against each varied quantity (binned, with a 95 % Wilson band),
-histograms of the metrics, and a table of the worst robots with the command that re-runs
-each one with its full signals.
+histograms of the metrics, the recorded signals of up to :data:`TRACES` recorded robots
+against time when the study has a ``[record]`` (the tilt first, angles in degrees), and a
+table of the worst robots with the command that re-runs each one with its full signals.
 """
 
 from __future__ import annotations
@@ -44,6 +45,12 @@ _LABELS = {
     "fell": (_lt("fell")),
 }
 WORST = 10
+#: Recorded robots drawn in the report's signal figure (the first ones).
+TRACES = 20
+#: Recorded signals drawn (the first ones, in the engine's order: the tilt ``theta`` first).
+TRACE_SIGNALS = 6
+#: Angle units shown in degrees.
+_DEG = {"rad": "deg", "rad/s": "deg/s"}
 
 
 def binned_p_up(x: np.ndarray, up: np.ndarray, bins: int = 10) -> dict[str, np.ndarray]:
@@ -64,9 +71,8 @@ def binned_p_up(x: np.ndarray, up: np.ndarray, bins: int = 10) -> dict[str, np.n
             "n": n[keep], "low": band[:, 0], "high": band[:, 1]}  # fmt: skip
 
 
-def _figures(
-    spec: StudySpec, cols: dict[str, np.ndarray], tmp: Path, lang: str
-) -> list[tuple[str, str]]:
+def _figures(spec: StudySpec, cols: dict[str, np.ndarray], tmp: Path, lang: str,
+             traces: Any = None) -> list[tuple[str, str]]:  # fmt: skip
     import matplotlib
 
     matplotlib.use("Agg")
@@ -129,7 +135,34 @@ def _figures(
     fig.savefig(tmp / name, dpi=100)
     plt.close(fig)
     out.append((name, _t("Histograms of the metrics", lang)))
+    if traces is not None and len(traces):
+        out.append(_trace_figure(traces, tmp, sfx, lang, plt))
     return out
+
+
+def _trace_figure(traces: Any, tmp: Path, sfx: str, lang: str, plt: Any) -> tuple[str, str]:
+    """The recorded signals of the recorded robots against time, one axis per signal."""
+    units = traces.attrs["units"]
+    names = [c for c in traces.columns if c not in ("robot", "t")]
+    names = sorted(names, key=lambda c: c != "theta")[:TRACE_SIGNALS]
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.2 * len(names) + 0.6), sharex=True,
+                             squeeze=False)  # fmt: skip
+    robots = traces["robot"].unique()
+    for ax, n in zip(axes[:, 0], names, strict=True):
+        scale = np.degrees(1.0) if units[n] in _DEG else 1.0
+        for k in robots:
+            one = traces[traces["robot"] == k]
+            ax.plot(one["t"], one[n] * scale, lw=0.8, label=f"{k}")
+        ax.set_ylabel(f"{n} ({_DEG.get(units[n], units[n])})")
+    axes[-1, 0].set_xlabel("t (s)")
+    if len(robots) <= 10:
+        axes[0, 0].legend(title=_t("robot", lang), loc="upper right", fontsize="small")
+    fig.tight_layout()
+    name = f"signals{sfx}.png"
+    fig.savefig(tmp / name, dpi=100)
+    plt.close(fig)
+    return name, _t("Recorded signals of robots {robots} ([record])", lang,
+                    robots=", ".join(str(k) for k in robots))  # fmt: skip
 
 
 def worst_robots(cols: dict[str, np.ndarray], count: int = WORST) -> np.ndarray:
@@ -143,6 +176,7 @@ def worst_robots(cols: dict[str, np.ndarray], count: int = WORST) -> np.ndarray:
 
 def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
           figs: list[tuple[str, str]], lang: str, other: str) -> str:  # fmt: skip
+    rec = spec.record
     e = html.escape
     desc = spec.description_fr if lang == "fr" and spec.description_fr else spec.description_en
     s = summary["status"]
@@ -194,21 +228,31 @@ def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
     parts.append(f"<h2>{_t('Data', lang)}</h2><ul>"
                  f"<li><a href=\"../robots.parquet\">robots.parquet</a>: "
                  f"{_t('one row per robot: inputs, metrics, status', lang)}</li>"
-                 f"<li><a href=\"../summary.json\">summary.json</a></li></ul>")  # fmt: skip
+                 f"<li><a href=\"../summary.json\">summary.json</a></li>")  # fmt: skip
+    if rec is not None:
+        parts.append(f'<li><a href="../signals.parquet">signals.parquet</a>: '
+                     + e(_t("recorded signals {signals} every {every} tick(s), one row per "
+                            "robot and sample (geeros.study.load_signals)", lang,
+                            signals=", ".join(rec.signals), every=rec.every))
+                     + "</li>")  # fmt: skip
+    parts.append("</ul>")
     parts.append("</body></html>\n")
     return "\n".join(p for p in parts if p)
 
 
 def write_study_report(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
-                       out_dir: str | os.PathLike[str]) -> Path:  # fmt: skip
+                       out_dir: str | os.PathLike[str], traces: Any = None) -> Path:  # fmt: skip
     """Write ``report.html``, ``report.fr.html`` and the figures into ``out_dir`` at once
-    (built in a temporary folder beside it, then moved in place); returns the English page."""
+    (built in a temporary folder beside it, then moved in place); returns the English page.
+
+    ``traces``: recorded signals to draw (:func:`geeros.study.signals.load_signals`, long
+    pandas layout), or ``None``."""
     out = Path(out_dir)
     clean_stale_temp_dirs(out)
     tmp = temp_dir_beside(out)
     try:
         for lang in ("en", "fr"):
-            figs = _figures(spec, cols, tmp, lang)
+            figs = _figures(spec, cols, tmp, lang, traces)
             page = "report.html" if lang == "en" else "report.fr.html"
             other = "report.fr.html" if lang == "en" else "report.html"
             (tmp / page).write_text(_html(spec, cols, summary, figs, lang, other), encoding="utf-8")
@@ -221,4 +265,4 @@ def write_study_report(spec: StudySpec, cols: dict[str, np.ndarray], summary: di
     return out / "report.html"
 
 
-__all__ = ["METRICS", "binned_p_up", "worst_robots", "write_study_report"]
+__all__ = ["METRICS", "TRACES", "binned_p_up", "worst_robots", "write_study_report"]

@@ -5,7 +5,9 @@ Layout of a study directory::
     DIR/study.toml, DIR/base.toml      the study and its base scenario, as run
     DIR/manifest.json                  the study's digest, its rounds, the completed parts
     DIR/parts/part-<first>-<last>.parquet   one per completed chunk (written atomically)
+    DIR/signals/part-<first>-<last>.parquet  its recorded signals ([record]; before the part)
     DIR/robots.parquet                 every robot, one row each (at the end)
+    DIR/signals.parquet                the recorded signals, by robot ([record]; at the end)
     DIR/summary.json                   counts and metric statistics (at the end)
     DIR/report/                        report.html, report.fr.html, figures (at the end)
 
@@ -15,7 +17,10 @@ the robots no listed part holds (a part written but not yet listed is run and wr
 again, identically). Ctrl-C asks the run to stop after the chunks already running.
 
 Memory: the main process holds the inputs of the robots (a few floats each) and, while a
-chunk runs, its worker holds that chunk's signals; only its metric rows come back.
+chunk runs, its worker holds that chunk's recorded signals (``[record]``: only the chosen
+robots and signals, decimated); its metric rows and those signals come back and are
+written at once. :func:`check_record_memory` refuses, before anything is written, a record
+whose one chunk would exceed the memory limit.
 """
 
 from __future__ import annotations
@@ -36,8 +41,10 @@ import numpy as np
 
 from geeros.fileio import atomic_write, check_output_path, write_text_atomic
 from geeros.i18n import _t
-from geeros.study.chunk import METRICS, run_chunk
+from geeros.study.chunk import METRICS, run_chunk_recorded
 from geeros.study.plan import n_rounds, round_inputs
+from geeros.study.signals import part_name as signals_part_name
+from geeros.study.signals import write_part as write_signals_part
 from geeros.study.spec import StudyError, StudySpec
 
 MANIFEST_FORMAT = "geeros-study/1"
@@ -209,6 +216,37 @@ def _write_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
     write_text_atomic(out_dir / "manifest.json", json.dumps(manifest, indent=1) + "\n")
 
 
+def check_record_memory(spec: StudySpec, chunk: int) -> None:
+    """Refuse a ``[record]`` whose chunk of ``chunk`` robots would need more memory than the
+    base scenario allows (:func:`geeros.sim.limits.check_memory`, the engine's estimate of
+    the batch with its recorded robots), before anything is written.
+
+    Raises
+    ------
+    StudyError
+        Naming the estimate, and how to lower it (``--chunk``, fewer robots or signals, a
+        larger ``every``) or lift the limit.
+    """
+    rec = spec.record
+    if rec is None:
+        return
+    from geeros.errors import GeerosInputError
+    from geeros.sim import limits
+    from geeros.sim.result import Record
+
+    kept = min(chunk, rec.count(spec.max_robots))
+    config = spec.base.config.with_overrides(
+        record=Record(signals=rec.signals, robots=tuple(range(kept)), every=rec.every)
+    )
+    try:
+        limits.check_memory(config, n=chunk)
+    except GeerosInputError as exc:
+        raise StudyError(_t(
+            "{name}: [record] with chunks of {chunk} robots ({kept} recorded): {exc}",
+            name=spec.name, chunk=chunk, kept=kept, exc=exc
+        )) from None  # fmt: skip
+
+
 def _part_name(start: int, stop: int) -> str:
     return f"parts/part-{start:09d}-{stop - 1:09d}.parquet"
 
@@ -287,6 +325,7 @@ def run_study(
     size = spec.chunk if chunk is None else chunk
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
         raise StudyError(_t("--chunk {size!r} must be a positive integer", size=size))
+    check_record_memory(spec, size)
     manifest = check_study_dir(out, spec)
     sched = make_scheduler(scheduler, workers, connect_timeout)  # may refuse: nothing written
     try:
@@ -359,16 +398,21 @@ def _run_round(spec: StudySpec, out: Path, manifest: dict[str, Any], sched: Any,
                     break
                 local = robots - offset
                 args = {k: v[local] for k, v in inputs.items()}
-                running[sched.submit(run_chunk, spec, robots, args)] = robots
+                running[sched.submit(run_chunk_recorded, spec, robots, args)] = robots
             if not running:
                 break
             for fut in sched.wait_first(list(running)):
                 robots = running.pop(fut)
-                cols = fut.result()
-                name = _part_name(int(robots[0]), int(robots[-1]) + 1)
-                _write_part(out, name, cols)
-                manifest["parts"].append({"file": name, "start": int(robots[0]),
-                                          "stop": int(robots[-1]) + 1, "round": r})  # fmt: skip
+                cols, sig = fut.result()
+                start, stop_ = int(robots[0]), int(robots[-1]) + 1
+                entry: dict[str, Any] = {"file": _part_name(start, stop_), "start": start,
+                                         "stop": stop_, "round": r}  # fmt: skip
+                if sig is not None and sig["robot"].size and spec.record is not None:
+                    # Written before the part and the manifest entry that lists both.
+                    entry["signals"] = signals_part_name(start, stop_)
+                    write_signals_part(out, entry["signals"], spec.record, sig)
+                _write_part(out, entry["file"], cols)
+                manifest["parts"].append(entry)
                 _write_manifest(out, manifest)
                 bar.update(robots.size)
     finally:
@@ -391,6 +435,16 @@ def _finish(spec: StudySpec, out: Path, manifest: dict[str, Any], report: bool,
                       for k, v in cols.items()},
                      metadata={"study": spec.name, "digest": spec.digest})  # fmt: skip
     robots_path = atomic_write(out / "robots.parquet", lambda tmp: pq.write_table(table, tmp))
+    traces = None
+    if spec.record is not None:
+        from geeros.study.signals import load_signals, merge_parts
+
+        merge_parts(out, spec.record, manifest["parts"])
+        shown = spec.record.mask(robots) & (cols["status"] != "invalid")
+        if report and shown.any():
+            from geeros.study.report import TRACES
+
+            traces = load_signals(out, robots=robots[shown][:TRACES].tolist(), format="pandas")
     summary = summary_dict(spec, cols)
     summary_path = write_text_atomic(
         out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"
@@ -399,7 +453,7 @@ def _finish(spec: StudySpec, out: Path, manifest: dict[str, Any], report: bool,
     if report:
         from geeros.study.report import write_study_report
 
-        report_path = write_study_report(spec, cols, summary, out / "report")
+        report_path = write_study_report(spec, cols, summary, out / "report", traces)
     manifest["complete"] = True
     _write_manifest(out, manifest)
     return StudyOutcome(

@@ -14,6 +14,10 @@ two initial states, refined where its corners disagree). Every varied quantity i
 ``payload``  a field of its first payload (``payload.mass_kg``, ``payload.height_m``)
 ============ ===================================================================
 
+An optional ``[record]`` table (:class:`RecordSpec`) asks for the time series of some robots:
+which signals, which robots (a list of numbers, the first ones, a random sample, every
+k-th), every how many ticks.
+
 Validation goes through the scenario validator's machinery
 (:class:`geeros.sim.scenario._Validator`: key paths, line numbers); every call to it is in
 :class:`_StudyValidator`, so that porting to a shared validation layer touches this class
@@ -113,6 +117,58 @@ class Variable:
         return d["median"] * np.exp(rng.normal(0.0, d["sigma"], n))
 
 
+#: Keys of ``[record]``.
+RECORD_KEYS = ("signals", "robots", "first", "sample", "stride", "every")
+
+
+@dataclass(frozen=True)
+class RecordSpec:
+    """Which robots' signals a study keeps (``[record]``), resolved from the study file.
+
+    A robot ``K`` (its study number) is recorded when it is listed in ``ids`` (the
+    ``robots`` list, the ``first`` ones, the random ``sample``) or, with ``stride > 0``,
+    when ``K % stride == 0``.
+
+    Attributes
+    ----------
+    signals : tuple of str
+        Signal names (states and :data:`geeros.sim.result.SIGNAL_UNITS`), in the engine's
+        order.
+    ids : tuple of int
+        Robots recorded by number, sorted.
+    stride : int
+        Every ``stride``-th robot (0: none).
+    every : int
+        Control ticks between two samples (from tick 0).
+    """
+
+    signals: tuple[str, ...]
+    ids: tuple[int, ...] = ()
+    stride: int = 0
+    every: int = 1
+
+    def mask(self, robots: np.ndarray) -> np.ndarray:
+        """Which of ``robots`` (study numbers) are recorded.
+
+        >>> RecordSpec(("theta",), ids=(1,), stride=4).mask(np.arange(9)).nonzero()[0].tolist()
+        [0, 1, 4, 8]
+        """
+        k = np.asarray(robots, np.int64)
+        hit = np.isin(k, np.asarray(self.ids, np.int64))
+        if self.stride:
+            hit |= k % self.stride == 0
+        return hit
+
+    def count(self, total: int) -> int:
+        """How many of the robots ``0 .. total - 1`` are recorded."""
+        ids = np.asarray(self.ids, np.int64)
+        n = int(np.count_nonzero(ids < total))
+        if self.stride:
+            n += -(-total // self.stride) - int(np.count_nonzero((ids < total)
+                                                                 & (ids % self.stride == 0)))
+        return n
+
+
 @dataclass(frozen=True)
 class StudySpec:
     """A validated study.
@@ -138,6 +194,8 @@ class StudySpec:
         Sweep: robots per grid point (each with its own noise stream).
     refine : int
         Region: levels of subdivision of the cells whose corners disagree.
+    record : RecordSpec, optional
+        The robots whose signals are kept (``[record]``); ``None``: no signal.
     text : str
         The study file's text.
     """
@@ -154,6 +212,7 @@ class StudySpec:
     chunk: int = 64
     repeats: int = 1
     refine: int = 0
+    record: RecordSpec | None = None
     text: str = ""
 
     @property
@@ -166,6 +225,16 @@ class StudySpec:
     @property
     def input_columns(self) -> list[str]:
         return [v.name for v in self.variables]
+
+    @property
+    def max_robots(self) -> int:
+        """The most robots the study can run: its robots, or for a region every point of
+        its finest lattice (the refinement rounds run some of them)."""
+        if self.kind != "region":
+            return self.robots
+        scale = 2**self.refine
+        nx, ny = (int(v.values[2]) for v in self.variables)
+        return ((nx - 1) * scale + 1) * ((ny - 1) * scale + 1)
 
 
 def load_study(path: str | Path) -> StudySpec:
@@ -208,7 +277,7 @@ class _StudyValidator(_Validator):
 
     # -- top level ------------------------------------------------------------------------
     def study(self, data: dict[str, Any]) -> StudySpec:
-        top = self.table(data, (), ("study", "base", "monte_carlo", "sweep", "region"))
+        top = self.table(data, (), ("study", "base", "monte_carlo", "sweep", "region", "record"))
         if "study" not in top:
             raise self.error(("study",), "missing table [study] (name)")
         st = self.table(top["study"], ("study",),
@@ -241,9 +310,94 @@ class _StudyValidator(_Validator):
             variables, robots, extra["repeats"] = self.sweep(top[kind], base)
         else:
             variables, robots, extra["refine"] = self.region(top[kind], base)
-        return StudySpec(name, desc["description_en"], desc["description_fr"], kind, base,
+        spec = StudySpec(name, desc["description_en"], desc["description_fr"], kind, base,
                          base_text, tuple(variables), robots, seed, chunk, text=self.text,
                          **extra)  # fmt: skip
+        if "record" in top:
+            spec = replace(spec, record=self.record(top["record"], spec))
+        return spec
+
+    # -- [record] -------------------------------------------------------------------------
+    def record(self, table: Any, spec: StudySpec) -> RecordSpec:
+        from geeros.robot import FAST_SIGNALS
+        from geeros.sim.result import SIGNAL_UNITS
+
+        t = self.table(table, ("record",), RECORD_KEYS)
+        c = spec.base.config
+        states = list(SIGNAL_UNITS)[: 10 if c.variant == "inductance" else 8]
+        known = [*states, *FAST_SIGNALS]
+        if "signals" not in t:
+            raise self.error(("record",), _t("missing key 'signals' (e.g. signals = [\"theta\"])"))
+        names = t["signals"]
+        if not isinstance(names, list) or not names:
+            raise self.error(("record", "signals"), _t("must be a non-empty list of signal names"))
+        for j, name in enumerate(names):
+            name = self.string(name, ("record", "signals", j))
+            if name in SIGNAL_UNITS and name not in known:
+                raise self.error(("record", "signals", j), _t(
+                    "{name!r} is a state of the inductance variant only (the base uses "
+                    "{variant!r})", name=name, variant=c.variant
+                ))  # fmt: skip
+            if name not in known:
+                raise self.error(("record", "signals", j), _t(
+                    "unknown signal {name!r}; known: {known}", name=name, known=", ".join(known)
+                ))  # fmt: skip
+        signals = tuple(n for n in known if n in names)
+        total = spec.max_robots
+        # A region's refined robots get their numbers during the run: only its first grid
+        # (robots 0 .. robots - 1) can be named before it.
+        named = spec.robots
+        ids: set[int] = set()
+        if "robots" in t:
+            lst = t["robots"]
+            if not isinstance(lst, list) or not lst:
+                raise self.error(("record", "robots"),
+                                 _t("must be a non-empty list of robot numbers"))  # fmt: skip
+            for j, k in enumerate(lst):
+                k = self.integer(k, ("record", "robots", j))
+                if k >= named:
+                    raise self.error(("record", "robots", j), _t(
+                        "robot {k} out of range: the study's robots are 0 .. {last}",
+                        k=k, last=named - 1
+                    ))  # fmt: skip
+                ids.add(k)
+        for key in ("first", "sample"):
+            if key in t and self.integer(t[key], ("record", key), 1) > named:
+                raise self.error(("record", key), _t(
+                    "= {value}: the study has {named} robots", value=t[key], named=named
+                ))  # fmt: skip
+        if "first" in t:
+            ids.update(range(t["first"]))
+        if "sample" in t:
+            # Its own stream of the study's seed, apart from the draws of the robots' inputs.
+            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence((spec.seed, 1))))
+            ids.update(int(k) for k in rng.choice(named, t["sample"], replace=False))
+        stride = self.integer(t["stride"], ("record", "stride"), 1) if "stride" in t else 0
+        if not ids and not stride:
+            raise self.error(("record",), _t(
+                "which robots? give robots = [...], first = N, sample = N or stride = K"
+            ))  # fmt: skip
+        every = self.integer(t.get("every", 1), ("record", "every"), 1)
+        rec = RecordSpec(signals, tuple(sorted(ids)), stride, every)
+        self.record_memory(rec, spec, total)
+        return rec
+
+    def record_memory(self, rec: RecordSpec, spec: StudySpec, total: int) -> None:
+        """Refuse a record whose signals, all loaded at once (:func:`load_signals`), would
+        exceed the base scenario's memory limit (:func:`geeros.sim.limits.check_memory`)."""
+        from geeros.sim import limits
+        from geeros.sim.result import Record
+
+        n = rec.count(total)
+        config = spec.base.config.with_overrides(
+            record=Record(signals=rec.signals, every=rec.every)
+        )
+        try:
+            limits.check_memory(config, n=n, compiled=True)
+        except GeerosInputError as exc:
+            raise self.error(("record",), _t(
+                "{n} recorded robots: {exc}", n=n, exc=exc
+            )) from None  # fmt: skip
 
     def base(self, table: Any) -> tuple[Scenario, str]:
         t = self.table(
