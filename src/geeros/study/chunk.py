@@ -176,9 +176,9 @@ def run_configs(configs: Sequence[Any | None], record: RecordSpec | None = None,
         for i, row in zip(members, metric_rows(result), strict=True):
             rows[i] = row
         for col, j in enumerate(result.recorded if keep else ()):
-            row = rows[members[int(j)]]
-            assert row is not None
-            row["signals"] = {"t": result.t,
+            kept = rows[members[int(j)]]
+            assert kept is not None
+            kept["signals"] = {"t": result.t,
                               **{k: v[:, col] for k, v in result.signals.items()}}  # fmt: skip
     return [r if r is not None else _invalid_row() for r in rows]
 

@@ -230,7 +230,7 @@ def _html(spec: StudySpec, cols: dict[str, np.ndarray], summary: dict[str, Any],
                  f"{_t('one row per robot: inputs, metrics, status', lang)}</li>"
                  f"<li><a href=\"../summary.json\">summary.json</a></li>")  # fmt: skip
     if rec is not None:
-        parts.append(f'<li><a href="../signals.parquet">signals.parquet</a>: '
+        parts.append('<li><a href="../signals.parquet">signals.parquet</a>: '
                      + e(_t("recorded signals {signals} every {every} tick(s), one row per "
                             "robot and sample (geeros.study.load_signals)", lang,
                             signals=", ".join(rec.signals), every=rec.every))

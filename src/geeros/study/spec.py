@@ -59,6 +59,7 @@ from geeros.sim.scenario import (
     _STATE_INDEX,
     SCENARIO_NAME,
     Scenario,
+    _find_line,
     _Validator,
     parse_scenario,
     resolve_path,
@@ -164,8 +165,9 @@ class RecordSpec:
         ids = np.asarray(self.ids, np.int64)
         n = int(np.count_nonzero(ids < total))
         if self.stride:
-            n += -(-total // self.stride) - int(np.count_nonzero((ids < total)
-                                                                 & (ids % self.stride == 0)))
+            n += -(-total // self.stride) - int(
+                np.count_nonzero((ids < total) & (ids % self.stride == 0))
+            )
         return n
 
 
@@ -274,6 +276,15 @@ class _StudyValidator(_Validator):
     def error(self, path: Sequence[str | int], message: str) -> StudyError:
         err = super().error(path, message)
         return StudyError(str(err))
+
+    def located(self, path: Sequence[str | int], message: str) -> ScenarioError:
+        # An item of a list of values in [record] (signals[1]) is on its key's line; the
+        # scenario's lookup reads a trailing index as an array of tables'.
+        if len(path) == 3 and path[0] == "record" and isinstance(path[2], int):
+            line = _find_line(self.text, path[:2])
+            where = f"{self.source}:{line}" if line is not None else self.source
+            return ScenarioError(f"{where}: {message}")
+        return super().located(path, message)
 
     # -- top level ------------------------------------------------------------------------
     def study(self, data: dict[str, Any]) -> StudySpec:
