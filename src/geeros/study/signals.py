@@ -11,9 +11,10 @@ While the study runs, each completed chunk that holds recorded robots writes
 manifest entry, which lists it); at the end the listed parts are copied, one at a time,
 into ``signals.parquet`` (a row group per part: memory holds one part, not the study).
 
->>> import pandas as pd  # doctest: +SKIP
->>> df = load_signals("out/mc", robots=[0, 3], signals=["theta"])  # doctest: +SKIP
->>> df.pivot(index="t", columns="robot", values="theta")  # doctest: +SKIP
+For instance, robots 0 and 3's tilt, one column per robot::
+
+    df = load_signals("out/mc", robots=[0, 3], signals=["theta"])
+    df.pivot(index="t", columns="robot", values="theta")
 """
 
 from __future__ import annotations
