@@ -20,8 +20,17 @@ import pyarrow.parquet as pq
 import pytest
 
 from geeros.cli import main
+from geeros.errors import GeerosInputError
 from geeros.sim.engine import simulate
-from geeros.study.chunk import METRICS, base_config, metric_rows, robot_config, run_configs
+from geeros.study.chunk import (
+    METRICS,
+    base_config,
+    chunk_batches,
+    metric_rows,
+    robot_config,
+    run_chunk,
+    run_configs,
+)
 from geeros.study.plan import _refined, round_inputs
 from geeros.study.runner import rerun_config, run_study
 from geeros.study.spec import StudyError, load_study, parse_study
@@ -88,6 +97,42 @@ def test_a_robot_does_not_depend_on_its_batch(tmp_path):
             assert np.array_equal(row[m], alone[m], equal_nan=True), m
     # The four really are different robots.
     assert len({row["max_tilt_deg"] for row in batch}) == 4
+
+
+def test_the_column_wise_batches_equal_one_config_per_robot(tmp_path):
+    # run_chunk builds its batches from the input columns (chunk_batches); the per-robot
+    # path (robot_config, then _merge in run_configs) is the definition. Both must give the
+    # same rows bit for bit, refused robots included: a NaN draw, a tilt past 90 deg, a
+    # mass below its range, and a push time that splits the chunk into two batches.
+    text = MC.replace(
+        "[monte_carlo.push]\n",
+        '[monte_carlo.push]\nt = { dist = "uniform", low = 0.2, high = 0.4 }\n',
+    )
+    spec = parse_study(text, where=tmp_path)
+    base = base_config(spec)
+    inputs = round_inputs(spec, 0, {})
+    n = len(next(iter(inputs.values())))
+    robots = np.arange(n)
+    inputs = {k: np.array(v, float) for k, v in inputs.items()}
+    inputs["push.t"][: n // 2] = 0.3  # two structural groups
+    inputs["params.M"][1] = float("nan")
+    inputs["initial.theta_deg"][2] = 95.0
+    inputs["params.M"][3] = -1.0
+    batches, invalid = chunk_batches(spec, base, robots, inputs)
+    assert invalid.tolist()[1:4] == [True, True, True]
+    assert len(batches) >= 2
+    got = run_chunk(spec, robots, inputs)
+    configs = []
+    for j in range(n):
+        try:
+            configs.append(robot_config(spec, base, {k: v[j] for k, v in inputs.items()}, j))
+        except GeerosInputError:
+            configs.append(None)
+    want = run_configs(configs)
+    assert got["status"].tolist() == [r["status"] for r in want]
+    assert got["status"].tolist()[1:4] == ["invalid"] * 3
+    for m in METRICS:
+        assert np.array_equal(got[m], np.array([r[m] for r in want]), equal_nan=True), m
 
 
 def test_lqr_is_designed_on_the_base_robot_not_the_first_of_a_batch(tmp_path):

@@ -30,7 +30,7 @@ import math
 import os
 import warnings
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -87,9 +87,14 @@ class ParameterSpec:
             If ``value`` is not a number, is NaN or infinite, or is outside the range.
         """
         # The type through the validation layer; the range here, with the meaning and unit.
-        v = check.number(
-            value, _t("parameter {name}", name=self.name), finite=False, error=ParameterError
-        )
+        # A plain float skips it (what it would return): a study builds a set per robot.
+        if type(value) is float:
+            v = value
+        else:
+            v = check.number(
+                value, _t("parameter {name}", name=self.name), finite=False,
+                error=ParameterError,
+            )  # fmt: skip
         ok = (
             math.isfinite(v)
             and v <= self.high
@@ -457,8 +462,7 @@ class ParameterSet:
 
     def to_dict(self) -> dict[str, float]:
         """Values by name, in :data:`PARAMETER_NAMES` order (no ``name`` key)."""
-        d = asdict(self)
-        return {p: d[p] for p in PARAMETER_NAMES}
+        return {p: getattr(self, p) for p in PARAMETER_NAMES}
 
     def as_array(self) -> np.ndarray:
         """Values as a float64 vector in :data:`PARAMETER_NAMES` order (kernel input)."""

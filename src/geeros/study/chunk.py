@@ -17,13 +17,15 @@ or ``invalid`` when the engine refuses the robot's inputs, e.g. a drawn mass bel
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
 from typing import Any
 
 import numpy as np
 
-from geeros.errors import GeerosInputError
+from geeros.errors import GeerosInputError, ParameterError
+from geeros.sim.scenario import _INITIAL_KEYS, _STATE_INDEX
 from geeros.study.spec import StudySpec, apply_inputs
 
 #: Metric columns of a study's rows, in order (booleans as such, the rest float64).
@@ -160,21 +162,148 @@ def run_configs(configs: Sequence[Any | None]) -> list[dict[str, Any]]:
     return [r if r is not None else _invalid_row() for r in rows]
 
 
+#: Inputs a batch of the engine can hold per robot (parameters, initial state, multipliers,
+#: stock gains, the first push's force, the first payload's mass); any other input (a push's
+#: time or duration, a payload's height...) changes the batch's structure.
+_PER_ROBOT_GROUPS = ("params", "initial", "program", "gains")
+_PER_ROBOT_NAMES = ("push.force_N", "payload.mass_kg")
+
+
+def _per_robot(name: str) -> bool:
+    return name.split(".", 1)[0] in _PER_ROBOT_GROUPS or name in _PER_ROBOT_NAMES
+
+
+def chunk_batches(spec: StudySpec, base: Any, robots: np.ndarray,
+                  inputs: Mapping[str, np.ndarray]) -> tuple[list[tuple[Any, np.ndarray]],
+                                                             np.ndarray]:  # fmt: skip
+    """The engine batches of a chunk, built column-wise: ``([(config, members)], invalid)``.
+
+    The same configurations as :func:`_merge` of each robot's :func:`robot_config` (robots
+    whose structural inputs are equal share a batch), built from the input columns without
+    one ``SimConfig`` per robot: at a million robots that per-robot construction and
+    validation cost more than the run itself (about 0.5 ms a robot against 0.1-0.2 ms of
+    simulation). ``members`` are positions in ``robots``; ``invalid`` flags the robots whose
+    inputs are refused (not finite, not upright, a parameter out of its range), as
+    :func:`robot_config` would refuse them. ``tests/test_study.py`` ties both builds.
+    """
+    from geeros.sim.disturbances import Payload, Push
+    from geeros.sim.result import Record
+
+    names = list(spec.input_columns)
+    cols = {n: np.asarray(inputs[n], float).reshape(-1) for n in names}
+    count = len(robots)
+    invalid = np.zeros(count, bool)
+    for n in names:
+        invalid |= ~np.isfinite(cols[n])
+    structural = [n for n in names if not _per_robot(n)]
+    groups: dict[tuple[float, ...], list[int]] = {}
+    for j in np.flatnonzero(~invalid).tolist():
+        groups.setdefault(tuple(float(cols[n][j]) for n in structural), []).append(j)
+    batches: list[tuple[Any, np.ndarray]] = []
+    for key, members in groups.items():
+        try:
+            template = apply_inputs(base, dict(zip(structural, key, strict=True)),
+                                    int(robots[members[0]]))  # fmt: skip
+        except GeerosInputError:
+            invalid[members] = True
+            continue
+        idx = np.array(members)
+        x0 = np.tile(np.asarray(template.x0, float).reshape(1, -1), (idx.size, 1))
+        params: Any = template.params
+        per_params = [n for n in names if n.startswith("params.")]
+        if per_params:
+            plist = []
+            for j in members:
+                try:
+                    plist.append(
+                        template.params.with_overrides(
+                            {n.split(".", 1)[1]: float(cols[n][j]) for n in per_params}
+                        )
+                    )
+                except ParameterError:
+                    plist.append(None)
+                    invalid[j] = True
+            params = plist
+        for n in names:
+            if n.startswith("initial."):
+                state, scale = _INITIAL_KEYS[n.split(".", 1)[1]]
+                x0[:, _STATE_INDEX[state]] = cols[n][idx] * scale
+        invalid[idx[np.abs(x0[:, 4]) >= math.pi / 2]] = True
+        keep = ~invalid[idx]
+        if not keep.any():
+            continue
+        idx, x0 = idx[keep], x0[keep]
+        if per_params:
+            params = [q for q, k in zip(params, keep.tolist(), strict=True) if k]
+
+        def column(name: str, constant: float, idx: np.ndarray = idx) -> np.ndarray:
+            return cols[name][idx] if name in cols else np.full(idx.size, float(constant))
+
+        changes: dict[str, Any] = {
+            "n": int(idx.size), "record": Record(signals=()), "params": params, "x0": x0,
+            "robot_ids": np.asarray(robots, np.int64)[idx],
+        }  # fmt: skip
+        # Keys as apply_inputs makes them: the base's, then each varied one.
+        mult = dict(template.multipliers)
+        mult.update({n.split(".", 1)[1]: 1.0 for n in names
+                     if n.startswith("program.") and n.split(".", 1)[1] not in mult})  # fmt: skip
+        if mult:
+            changes["multipliers"] = {k: column(f"program.{k}", v) for k, v in mult.items()}
+        gains = dict(template.controller_options.get("gains", {}))
+        gains.update({n.split(".", 1)[1]: 0.0 for n in names
+                      if n.startswith("gains.") and n.split(".", 1)[1] not in gains})  # fmt: skip
+        if gains:
+            changes["controller_options"] = {
+                **template.controller_options,
+                "gains": {k: column(f"gains.{k}", v) for k, v in gains.items()},
+            }
+        if template.pushes:
+            changes["pushes"] = tuple(
+                Push(q.t, column("push.force_N", q.force_N) if j == 0
+                     else np.full(idx.size, float(q.force_N)),
+                     q.duration_s, q.height_m, q.direction, q.lateral_offset_m)
+                for j, q in enumerate(template.pushes)
+            )  # fmt: skip
+        if template.payloads:
+            changes["payloads"] = tuple(
+                Payload(q.t, column("payload.mass_kg", q.mass_kg) if j == 0
+                        else np.full(idx.size, float(q.mass_kg)), q.height_m, q.offset_m)
+                for j, q in enumerate(template.payloads)
+            )  # fmt: skip
+        batches.append((template.with_overrides(**changes), idx))
+    return batches, invalid
+
+
 def run_chunk(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarray]
               ) -> dict[str, np.ndarray]:  # fmt: skip
     """Run robots ``robots`` (global numbers) with their ``inputs`` (arrays, same order).
 
     Returns the chunk's columns: ``robot``, the inputs, the metrics (:data:`METRICS`) and
-    ``status``. Runs in a worker process (local scheduler) or a Dask worker.
+    ``status``. Runs in a worker process (local scheduler) or a Dask worker. The batches
+    come from :func:`chunk_batches`; a batch the engine refuses (one robot's value, e.g. a
+    multiplier out of range) is run robot by robot through :func:`run_configs` to find it.
     """
+    from geeros.sim.engine import simulate
+
     base = base_config(spec)
-    configs: list[Any | None] = []
-    for j, k in enumerate(robots):
+    batches, invalid = chunk_batches(spec, base, robots, inputs)
+    rows: list[dict[str, Any] | None] = [None] * len(robots)
+    for config, members in batches:
         try:
-            configs.append(robot_config(spec, base, {n: inputs[n][j] for n in inputs}, int(k)))
+            got = metric_rows(simulate(config))
         except GeerosInputError:
-            configs.append(None)
-    rows = run_configs(configs)
+            configs: list[Any | None] = []
+            for j in members.tolist():
+                try:
+                    configs.append(
+                        robot_config(spec, base, {n: inputs[n][j] for n in inputs}, int(robots[j]))
+                    )
+                except GeerosInputError:
+                    configs.append(None)
+            got = run_configs(configs)
+        for j, row in zip(members.tolist(), got, strict=True):
+            rows[j] = row
+    rows = [r if r is not None and not invalid[j] else _invalid_row() for j, r in enumerate(rows)]
     cols: dict[str, np.ndarray] = {"robot": np.asarray(robots, np.int64)}
     for name, values in inputs.items():
         cols[name] = np.asarray(values, float)
