@@ -303,11 +303,11 @@ def run_chunk(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarr
             got = run_configs(configs)
         for j, row in zip(members.tolist(), got, strict=True):
             rows[j] = row
-    rows = [r if r is not None and not invalid[j] else _invalid_row() for j, r in enumerate(rows)]
+    done = [r if r is not None and not invalid[j] else _invalid_row() for j, r in enumerate(rows)]
     cols: dict[str, np.ndarray] = {"robot": np.asarray(robots, np.int64)}
     for name, values in inputs.items():
         cols[name] = np.asarray(values, float)
     for m in METRICS:
-        cols[m] = np.array([r[m] for r in rows], bool if m == "fell" else float)
-    cols["status"] = np.array([r["status"] for r in rows], dtype=object)
+        cols[m] = np.array([r[m] for r in done], bool if m == "fell" else float)
+    cols["status"] = np.array([r["status"] for r in done], dtype=object)
     return cols
