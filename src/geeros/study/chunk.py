@@ -21,13 +21,15 @@ or ``invalid`` when the engine refuses the robot's inputs, e.g. a drawn mass bel
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
 from typing import Any
 
 import numpy as np
 
-from geeros.errors import GeerosInputError
+from geeros.errors import GeerosInputError, ParameterError
+from geeros.sim.scenario import _INITIAL_KEYS, _STATE_INDEX
 from geeros.study.spec import RecordSpec, StudySpec, apply_inputs
 
 #: Metric columns of a study's rows, in order (booleans as such, the rest float64).
@@ -93,9 +95,8 @@ def _blank(item: Any, name: str) -> Any:
     return (type(item).__name__, tuple((k, v) for k, v in vars(item).items() if k != name))
 
 
-def _merge(configs: Sequence[Any], record: Any = None) -> Any:
-    """One batch configuration from one-robot configurations of the same key (``record``:
-    its :class:`~geeros.sim.result.Record`, default none)."""
+def _merge(configs: Sequence[Any]) -> Any:
+    """One batch configuration from one-robot configurations of the same key."""
     from geeros.sim.disturbances import Payload, Push
     from geeros.sim.result import Record
 
@@ -107,7 +108,7 @@ def _merge(configs: Sequence[Any], record: Any = None) -> Any:
 
     changes: dict[str, Any] = {
         "n": n,
-        "record": Record(signals=()) if record is None else record,
+        "record": Record(signals=()),
         "params": [c.params for c in configs],
         "x0": np.vstack([np.asarray(c.x0, float).reshape(1, -1) for c in configs]),
         "robot_ids": np.concatenate([np.asarray(c.robot_ids, int) for c in configs]),
@@ -142,12 +143,8 @@ def run_configs(configs: Sequence[Any | None], record: RecordSpec | None = None,
     ``None`` stands for a robot whose inputs were refused (its row has status
     ``invalid``). Each configuration must carry ``robot_ids`` (its noise stream).
     With ``record``, the row of each robot whose ``wanted`` is true also holds
-    ``"signals"``: ``{"t": times, name: values}`` (1-D, every ``record.every``-th tick),
-    exactly the samples of its run alone with the same :class:`~geeros.sim.result.Record`.
+    ``"signals"`` (:func:`_run_batch`).
     """
-    from geeros.sim.engine import simulate
-    from geeros.sim.result import Record
-
     rows: list[dict[str, Any] | None] = [None] * len(configs)
     groups: dict[str, list[int]] = {}
     for i, c in enumerate(configs):
@@ -157,30 +154,154 @@ def run_configs(configs: Sequence[Any | None], record: RecordSpec | None = None,
             groups.setdefault(_batch_key(c), []).append(i)
     for members in groups.values():
         batch = [configs[i] for i in members]
-        keep = [j for j, i in enumerate(members) if record is not None and wanted is not None
-                and wanted[i]]  # fmt: skip
-        rec = None
-        if keep and record is not None:
-            rec = Record(signals=record.signals, robots=tuple(keep), every=record.every)
+        sub = None if wanted is None else [wanted[i] for i in members]
         try:
-            result = simulate(_merge(batch, rec))
+            got = _run_batch(_merge(batch), record, sub)
         except GeerosInputError:
             # One robot's values refused by the engine: run them one by one to find it.
             if len(members) == 1:
                 rows[members[0]] = _invalid_row()
                 continue
-            sub = None if wanted is None else [wanted[i] for i in members]
-            for i, row in zip(members, run_configs(batch, record, sub), strict=True):
-                rows[i] = row
-            continue
-        for i, row in zip(members, metric_rows(result), strict=True):
+            got = run_configs(batch, record, sub)
+        for i, row in zip(members, got, strict=True):
             rows[i] = row
-        for col, j in enumerate(result.recorded if keep else ()):
-            kept = rows[members[int(j)]]
-            assert kept is not None
-            kept["signals"] = {"t": result.t,
-                              **{k: v[:, col] for k, v in result.signals.items()}}  # fmt: skip
     return [r if r is not None else _invalid_row() for r in rows]
+
+
+def _run_batch(config: Any, record: RecordSpec | None, wanted: Sequence[bool] | None
+               ) -> list[dict[str, Any]]:  # fmt: skip
+    """The metric rows of one engine batch; with ``record``, the robots whose ``wanted`` is
+    true are recorded (the batch's :class:`~geeros.sim.result.Record`) and their rows hold
+    ``"signals"``: ``{"t": times, name: values}`` (1-D, every ``record.every``-th tick),
+    exactly the samples of the robot's run alone with the same ``Record``."""
+    from geeros.sim.engine import simulate
+    from geeros.sim.result import Record
+
+    keep = [j for j, w in enumerate(wanted or ()) if w]
+    if record is not None and keep:
+        config = config.with_overrides(
+            record=Record(signals=record.signals, robots=tuple(keep), every=record.every)
+        )
+    else:
+        keep = []
+    result = simulate(config)
+    rows = metric_rows(result)
+    for col, j in enumerate(result.recorded if keep else ()):
+        rows[int(j)]["signals"] = {"t": result.t,
+                                   **{k: v[:, col] for k, v in result.signals.items()}}  # fmt: skip
+    return rows
+
+
+#: Inputs a batch of the engine can hold per robot (parameters, initial state, multipliers,
+#: stock gains, the first push's force, the first payload's mass); any other input (a push's
+#: time or duration, a payload's height...) changes the batch's structure.
+_PER_ROBOT_GROUPS = ("params", "initial", "program", "gains")
+_PER_ROBOT_NAMES = ("push.force_N", "payload.mass_kg")
+
+
+def _per_robot(name: str) -> bool:
+    return name.split(".", 1)[0] in _PER_ROBOT_GROUPS or name in _PER_ROBOT_NAMES
+
+
+def chunk_batches(spec: StudySpec, base: Any, robots: np.ndarray,
+                  inputs: Mapping[str, np.ndarray]) -> tuple[list[tuple[Any, np.ndarray]],
+                                                             np.ndarray]:  # fmt: skip
+    """The engine batches of a chunk, built column-wise: ``([(config, members)], invalid)``.
+
+    The same configurations as :func:`_merge` of each robot's :func:`robot_config` (robots
+    whose structural inputs are equal share a batch), built from the input columns without
+    one ``SimConfig`` per robot: at a million robots that per-robot construction and
+    validation cost more than the run itself (about 0.5 ms a robot against 0.1-0.2 ms of
+    simulation). ``members`` are positions in ``robots``; ``invalid`` flags the robots whose
+    inputs are refused (not finite, not upright, a parameter out of its range), as
+    :func:`robot_config` would refuse them. ``tests/test_study.py`` ties both builds.
+    """
+    from geeros.sim.disturbances import Payload, Push
+    from geeros.sim.result import Record
+
+    names = list(spec.input_columns)
+    cols = {n: np.asarray(inputs[n], float).reshape(-1) for n in names}
+    count = len(robots)
+    invalid = np.zeros(count, bool)
+    for n in names:
+        invalid |= ~np.isfinite(cols[n])
+    structural = [n for n in names if not _per_robot(n)]
+    groups: dict[tuple[float, ...], list[int]] = {}
+    for j in np.flatnonzero(~invalid).tolist():
+        groups.setdefault(tuple(float(cols[n][j]) for n in structural), []).append(j)
+    batches: list[tuple[Any, np.ndarray]] = []
+    for key, members in groups.items():
+        try:
+            template = apply_inputs(base, dict(zip(structural, key, strict=True)),
+                                    int(robots[members[0]]))  # fmt: skip
+        except GeerosInputError:
+            invalid[members] = True
+            continue
+        idx = np.array(members)
+        x0 = np.tile(np.asarray(template.x0, float).reshape(1, -1), (idx.size, 1))
+        params: Any = template.params
+        per_params = [n for n in names if n.startswith("params.")]
+        if per_params:
+            plist = []
+            for j in members:
+                try:
+                    plist.append(
+                        template.params.with_overrides(
+                            {n.split(".", 1)[1]: float(cols[n][j]) for n in per_params}
+                        )
+                    )
+                except ParameterError:
+                    plist.append(None)
+                    invalid[j] = True
+            params = plist
+        for n in names:
+            if n.startswith("initial."):
+                state, scale = _INITIAL_KEYS[n.split(".", 1)[1]]
+                x0[:, _STATE_INDEX[state]] = cols[n][idx] * scale
+        invalid[idx[np.abs(x0[:, 4]) >= math.pi / 2]] = True
+        keep = ~invalid[idx]
+        if not keep.any():
+            continue
+        idx, x0 = idx[keep], x0[keep]
+        if per_params:
+            params = [q for q, k in zip(params, keep.tolist(), strict=True) if k]
+
+        def column(name: str, constant: float, idx: np.ndarray = idx) -> np.ndarray:
+            return cols[name][idx] if name in cols else np.full(idx.size, float(constant))
+
+        changes: dict[str, Any] = {
+            "n": int(idx.size), "record": Record(signals=()), "params": params, "x0": x0,
+            "robot_ids": np.asarray(robots, np.int64)[idx],
+        }  # fmt: skip
+        # Keys as apply_inputs makes them: the base's, then each varied one.
+        mult = dict(template.multipliers)
+        mult.update({n.split(".", 1)[1]: 1.0 for n in names
+                     if n.startswith("program.") and n.split(".", 1)[1] not in mult})  # fmt: skip
+        if mult:
+            changes["multipliers"] = {k: column(f"program.{k}", v) for k, v in mult.items()}
+        gains = dict(template.controller_options.get("gains", {}))
+        gains.update({n.split(".", 1)[1]: 0.0 for n in names
+                      if n.startswith("gains.") and n.split(".", 1)[1] not in gains})  # fmt: skip
+        if gains:
+            changes["controller_options"] = {
+                **template.controller_options,
+                "gains": {k: column(f"gains.{k}", v) for k, v in gains.items()},
+            }
+        if template.pushes:
+            changes["pushes"] = tuple(
+                Push(q.t, column("push.force_N", q.force_N) if j == 0
+                     else np.full(idx.size, float(q.force_N)),
+                     q.duration_s, q.height_m, q.direction, q.lateral_offset_m)
+                for j, q in enumerate(template.pushes)
+            )  # fmt: skip
+        if template.payloads:
+            changes["payloads"] = tuple(
+                Payload(q.t, column("payload.mass_kg", q.mass_kg) if j == 0
+                        else np.full(idx.size, float(q.mass_kg)), q.height_m, q.offset_m)
+                for j, q in enumerate(template.payloads)
+            )  # fmt: skip
+        batches.append((template.with_overrides(**changes), idx))
+    return batches, invalid
 
 
 def run_chunk(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarray]
@@ -188,7 +309,9 @@ def run_chunk(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str, np.ndarr
     """Run robots ``robots`` (global numbers) with their ``inputs`` (arrays, same order).
 
     Returns the chunk's columns: ``robot``, the inputs, the metrics (:data:`METRICS`) and
-    ``status``. Runs in a worker process (local scheduler) or a Dask worker.
+    ``status``. Runs in a worker process (local scheduler) or a Dask worker. The batches
+    come from :func:`chunk_batches`; a batch the engine refuses (one robot's value, e.g. a
+    multiplier out of range) is run robot by robot through :func:`run_configs` to find it.
     """
     return run_chunk_recorded(spec, robots, inputs)[0]
 
@@ -208,24 +331,36 @@ def run_chunk_recorded(spec: StudySpec, robots: np.ndarray, inputs: Mapping[str,
         not run).
     """
     base = base_config(spec)
-    configs: list[Any | None] = []
-    for j, k in enumerate(robots):
-        try:
-            configs.append(robot_config(spec, base, {n: inputs[n][j] for n in inputs}, int(k)))
-        except GeerosInputError:
-            configs.append(None)
     rec = spec.record
-    wanted = None if rec is None else rec.mask(robots).tolist()
-    rows = run_configs(configs, rec, wanted)
+    wanted = None if rec is None else rec.mask(robots)
+    batches, invalid = chunk_batches(spec, base, robots, inputs)
+    rows: list[dict[str, Any] | None] = [None] * len(robots)
+    for config, members in batches:
+        sub = None if wanted is None else wanted[members].tolist()
+        try:
+            got = _run_batch(config, rec, sub)
+        except GeerosInputError:
+            configs: list[Any | None] = []
+            for j in members.tolist():
+                try:
+                    configs.append(
+                        robot_config(spec, base, {n: inputs[n][j] for n in inputs}, int(robots[j]))
+                    )
+                except GeerosInputError:
+                    configs.append(None)
+            got = run_configs(configs, rec, sub)
+        for j, row in zip(members.tolist(), got, strict=True):
+            rows[j] = row
+    done = [r if r is not None and not invalid[j] else _invalid_row() for j, r in enumerate(rows)]
     cols: dict[str, np.ndarray] = {"robot": np.asarray(robots, np.int64)}
     for name, values in inputs.items():
         cols[name] = np.asarray(values, float)
     for m in METRICS:
-        cols[m] = np.array([r[m] for r in rows], bool if m == "fell" else float)
-    cols["status"] = np.array([r["status"] for r in rows], dtype=object)
+        cols[m] = np.array([r[m] for r in done], bool if m == "fell" else float)
+    cols["status"] = np.array([r["status"] for r in done], dtype=object)
     if rec is None:
         return cols, None
-    traces = [(int(k), r["signals"]) for k, r in zip(robots, rows, strict=True) if "signals" in r]
+    traces = [(int(k), r["signals"]) for k, r in zip(robots, done, strict=True) if "signals" in r]
     sig: dict[str, np.ndarray] = {
         "robot": np.concatenate([np.full(len(s["t"]), k, np.int64) for k, s in traces]
                                 or [np.zeros(0, np.int64)]),
