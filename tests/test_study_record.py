@@ -115,6 +115,28 @@ def test_recorded_signals_equal_the_robot_run_alone_from_the_study_bit_for_bit(t
     assert "Signaux enregistrés" in (out / "report" / "report.fr.html").read_text("utf-8")
 
 
+def test_run_configs_the_path_after_a_refused_batch_records_the_wanted_robots(tmp_path):
+    # run_configs, the fallback when the engine refuses a batch: the wanted robots' rows
+    # carry their samples, equal to their runs alone; the others carry none.
+    from geeros.study.chunk import base_config, robot_config, run_configs
+
+    spec = parse_study(MC + RECORD, where=tmp_path)
+    base = base_config(spec)
+    configs = [robot_config(spec, base, {"params.M": m, "params.R_m": 3.0,
+                                         "initial.theta_deg": th, "push.force_N": 1.0}, k)
+               for k, m, th in ((4, 0.9, 5.0), (5, 1.1, -3.0), (6, 1.0, 8.0))]  # fmt: skip
+    assert spec.record is not None
+    rows = run_configs([*configs, None], spec.record, [True, False, True, True])
+    assert "signals" not in rows[1] and rows[3]["status"] == "invalid"
+    assert "signals" not in rows[3]
+    for c, row in ((configs[0], rows[0]), (configs[2], rows[2])):
+        alone = simulate(c)
+        assert np.array_equal(row["signals"]["t"], alone.t[::5])
+        for s in SIGNALS:
+            assert np.array_equal(row["signals"][s], alone[s][::5, 0]), s
+    assert not np.array_equal(rows[0]["signals"]["theta"], rows[2]["signals"]["theta"])
+
+
 def test_without_record_a_study_keeps_no_signal_and_the_loader_says_so(tmp_path):
     out = run(tmp_path, MC, report=True)
     assert not (out / "signals.parquet").exists() and not (out / "signals").exists()
