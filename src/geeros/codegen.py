@@ -23,11 +23,13 @@ last axis; the C versions take one robot per call, plus batch RK4 and tick drive
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.precedence import precedence
 
 from geeros.model import symbolic as s
 
@@ -144,64 +146,392 @@ def generate_python() -> str:
     return "\n".join(out)
 
 
-def generate_c() -> str:
-    """Source of ``model/_kernels.c``: one-robot kernels and batch RK4 drivers."""
+# ---------------------------------------------------------------------------------------
+# C kernels: trigonometry through geeros_sincos, parameter-only work hoisted out of the rhs.
+
+
+def _angles() -> dict[sp.Symbol, tuple[str, str]]:
+    """The angles whose sine and cosine the kernels use, and the C names of both."""
+    psi, theta = s.STATE_SYMBOLS[2], s.STATE_SYMBOLS[4]
+    return {theta: ("s_theta", "c_theta"), psi: ("s_psi", "c_psi")}
+
+
+def _trig_to_symbols(
+    outputs: list[sp.Expr],
+) -> tuple[list[sp.Expr], list[tuple[sp.Symbol, sp.Symbol, sp.Symbol]]]:
+    """Write every sin/cos of k * angle with the angle's sine and cosine symbols.
+
+    ``sin(2 theta) = 2 sin(theta) cos(theta)`` etc. (``expand_trig``), so each angle needs
+    one ``geeros_sincos`` call. Returns the outputs and the (angle, sine, cosine) used.
+    """
+    table = {a: (sp.Symbol(sn, real=True), sp.Symbol(cn, real=True))
+             for a, (sn, cn) in _angles().items()}  # fmt: skip
+    trig = set().union(*(e.atoms(sp.sin, sp.cos) for e in outputs))
+    repl = {}
+    for f in trig:
+        expanded = sp.expand_trig(f)
+        repl[f] = expanded.xreplace(
+            {g(a): sc[k] for a, sc in table.items() for k, g in enumerate((sp.sin, sp.cos))}
+        )
+    new = [e.xreplace(repl) for e in outputs]
+    used = set().union(*(e.free_symbols for e in new))
+    for a in table:
+        if a in used:
+            raise RuntimeError(f"{a} appears outside sin/cos: the kernels need its sincos only")
+    angles = [(a, sn, cn) for a, (sn, cn) in table.items() if sn in used or cn in used]
+    return new, angles
+
+
+Monomial = tuple[int, ...]
+
+
+def _collect(expr: sp.Expr, gens: tuple[sp.Symbol, ...], params: set[sp.Symbol],
+             reduce: tuple[int, int] | None) -> dict[Monomial, sp.Expr]:  # fmt: skip
+    """``expr`` as a polynomial in ``gens``: {exponents: parameter-only coefficient}.
+
+    ``reduce = (i_sin, i_cos)`` rewrites sin^2 = 1 - cos^2 so the sine's degree is at most
+    one (fewer distinct monomials).
+    """
+    poly: dict[Monomial, sp.Expr] = {}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        coef, mono = term.as_independent(*gens, as_Add=False)
+        if not coef.free_symbols <= params:
+            raise RuntimeError(f"not a polynomial in the state: {term}")
+        powers = mono.as_powers_dict()
+        exps = [0] * len(gens)
+        for g, e in powers.items():
+            if g == 1:
+                continue
+            if g not in gens or not (e.is_Integer and e > 0):
+                raise RuntimeError(f"not a polynomial in the state: {term}")
+            exps[gens.index(g)] = int(e)
+        parts = [(tuple(exps), coef)]
+        if reduce is not None and exps[reduce[0]] >= 2:
+            i_s, i_c = reduce
+            q, e_s = divmod(exps[reduce[0]], 2)
+            parts = []
+            for j in range(q + 1):
+                e_j = list(exps)
+                e_j[i_s], e_j[i_c] = e_s, exps[i_c] + 2 * j
+                parts.append((tuple(e_j), coef * sp.binomial(q, j) * (-1) ** j))
+        for mono_exps, c in parts:
+            poly[mono_exps] = poly.get(mono_exps, sp.Integer(0)) + c
+    return {k: v for k, v in poly.items() if sp.expand(v) != 0}
+
+
+@dataclass
+class Hoisted:
+    """A right-hand side as parameter-only coefficients and per-lane polynomials.
+
+    Output ``k`` is ``sum(coef * monomial) * inv[den[k]]`` (``den[k]`` None: no division),
+    each monomial a product of ``gens`` (the angles' sines and cosines, the state, inputs
+    and disturbances). Coefficients are exact SymPy expressions of the parameters or
+    plain numbers (printed as literals).
+    """
+
+    gens: tuple[sp.Symbol, ...]
+    angles: list[tuple[sp.Symbol, sp.Symbol, sp.Symbol]]
+    coefs: list[sp.Expr]
+    outputs: list[tuple[list[tuple[Monomial, int | sp.Expr]], int | None]]
+    dens: list[list[tuple[Monomial, int | sp.Expr]]]
+
+
+def hoist(groups: list[tuple[str, tuple[sp.Symbol, ...]]], outputs: list[sp.Expr]) -> Hoisted:
+    """Split a right-hand side into parameter-only coefficients and state polynomials.
+
+    Each output of the generated rhs is ``numerator / denominator`` (Cramer's rule on the
+    block-diagonal mass matrix, :func:`geeros.model.symbolic._solve_block`); both are
+    polynomials in cos, sin of theta and psi and the state, inputs and disturbances, whose
+    coefficients depend on the parameters only. Those go to ``geeros_KERNEL_coef`` (once per
+    robot); a parameter-only denominator is folded into the coefficients.
+    """
+    params = set(s.PARAM_SYMBOLS)
+    outs, angles = _trig_to_symbols(outputs)
+    used = set().union(*(e.free_symbols for e in outs))
+    state = [sym for g, syms in groups if g != "p" for sym in syms if sym in used]
+    gens = tuple([sym for _, sn, cn in angles for sym in (sn, cn)] + state)
+    reduce = None
+    for _, sn, cn in angles:
+        if sn == sp.Symbol("s_theta", real=True):
+            reduce = (gens.index(sn), gens.index(cn))
+    coefs: list[sp.Expr] = []
+
+    def slot(c: sp.Expr) -> int | sp.Expr:
+        if c.is_Number:
+            return c
+        if c not in coefs:
+            coefs.append(c)
+        return coefs.index(c)
+
+    dens: list[list[tuple[Monomial, int | sp.Expr]]] = []
+    den_keys: list[dict[Monomial, sp.Expr]] = []
+    hoisted = []
+    for e in outs:
+        num, den = sp.fraction(e)
+        scale = sp.Integer(1)
+        den_index = None
+        if den.free_symbols <= params:
+            scale = 1 / den
+        else:
+            dpoly = _collect(den, gens, params, reduce)
+            if dpoly not in den_keys:
+                den_keys.append(dpoly)
+                dens.append([(m, slot(c)) for m, c in sorted(dpoly.items(), reverse=True)])
+            den_index = den_keys.index(dpoly)
+        npoly = _collect(num, gens, params, reduce)
+        terms = [(m, slot(c * scale)) for m, c in sorted(npoly.items(), reverse=True)]
+        hoisted.append((terms, den_index))
+    return Hoisted(gens, angles, coefs, hoisted, dens)
+
+
+def _number_c(c: sp.Expr) -> str:
+    """A rational literal as a C double expression."""
+    if c.is_Integer:
+        return f"{int(c)}.0"
+    if c.is_Rational:
+        return f"({int(c.p)}.0/{int(c.q)}.0)"
+    return f"({C99CodePrinter().doprint(c)})"
+
+
+def _mono_name(gens: tuple[sp.Symbol, ...], m: Monomial) -> str:
+    if sum(m) == 1:
+        return str(gens[m.index(1)])
+    return "m_" + "_".join(f"{g}{e if e > 1 else ''}" for g, e in zip(gens, m, strict=True) if e)
+
+
+def _poly_c(gens: tuple[sp.Symbol, ...], terms: list[tuple[Monomial, int | sp.Expr]]) -> str:
+    """sum(coef * monomial), left to right; slot i is ``k[i * s]``."""
+    out: list[str] = []
+    for m, c in terms:
+        mono = _mono_name(gens, m) if sum(m) else None
+        neg = False
+        if isinstance(c, int):
+            cs: str | None = f"k[{c} * s]"
+        else:
+            neg = bool(c < 0)
+            mag = -c if neg else c
+            cs = None if (mag == 1 and mono) else _number_c(mag)
+        term = "*".join(t for t in (cs, mono) if t)
+        if not out:
+            out.append(f"-{term}" if neg else term)
+        else:
+            out.append(f" - {term}" if neg else f" + {term}")
+    return "".join(out) if out else "0.0"
+
+
+def _monomials(h: Hoisted) -> list[tuple[Monomial, Monomial, int]]:
+    """(monomial, parent, index of the generator): each monomial = parent * generator."""
+    wanted = {m for terms, _ in h.outputs for m, _ in terms}
+    wanted |= {m for terms in h.dens for m, _ in terms}
+    todo = sorted(m for m in wanted if sum(m) >= 2)
+    made: dict[Monomial, tuple[Monomial, int]] = {}
+    while todo:
+        m = todo.pop()
+        if m in made or sum(m) < 2:
+            continue
+        last = max(i for i, e in enumerate(m) if e)
+        parent = tuple(e - (i == last) for i, e in enumerate(m))
+        made[m] = (parent, last)
+        todo.append(parent)
+    return [(m, *made[m]) for m in sorted(made, key=lambda m: (sum(m), m))]
+
+
+def flop_counts(h: Hoisted) -> dict[str, int]:
+    """Floating-point operations of one hoisted evaluation (sincos calls counted apart)."""
+    mul = len(_monomials(h))
+    add = 0
+    for terms in [t for t, _ in h.outputs] + h.dens:
+        add += max(len(terms) - 1, 0)
+        mul += sum(1 for m, c in terms if sum(m) and not (not isinstance(c, int) and abs(c) == 1))
+    mul += sum(1 for _, d in h.outputs if d is not None)
+    return {"mul": mul, "add": add, "div": len(h.dens), "sincos": len(h.angles)}
+
+
+def former_counts(outputs: list[sp.Expr]) -> dict[str, int]:
+    """Operations of the former generated rhs (CSE of the outputs, no hoisting)."""
+    repl, reduced = _cse(outputs)
+    ops = sp.count_ops([e for _, e in repl] + reduced, visual=True)
+    counts = {str(k): int(v) for k, v in ops.as_coefficients_dict().items()}
+    return {
+        "mul": counts.get("MUL", 0),
+        "add": counts.get("ADD", 0) + counts.get("SUB", 0) + counts.get("NEG", 0),
+        "div": counts.get("DIV", 0),
+        "pow": counts.get("POW", 0),
+        "trig": counts.get("SIN", 0) + counts.get("COS", 0),
+    }
+
+
+def _hoisted_c(name: str, nx: int, groups: list[tuple[str, tuple[sp.Symbol, ...]]],
+               outputs: list[sp.Expr]) -> list[str]:  # fmt: skip
+    """The coefficient function, the lane evaluation, the scalar and block rhs of a kernel."""
+    h = hoist(groups, outputs)
+    upper = name.upper()
+    ncoef = len(h.coefs)
+    params = [sym for sym in s.PARAM_SYMBOLS if any(sym in c.free_symbols for c in h.coefs)]
+    out = [
+        f"/* ---- {name}: {ncoef} parameter-only coefficients, then per-lane polynomials. */",
+        f"#define GEEROS_{upper}_NCOEF {ncoef}",
+        f"const int geeros_{name}_ncoef = GEEROS_{upper}_NCOEF;",
+        "",
+        "/* One robot's coefficients (p in geeros.params.PARAMETER_NAMES order). */",
+        f"void geeros_{name}_coef(const double *p, double *coef) {{",
+    ]
+    for sym in params:
+        out.append(f"    const double {sym} = p[{s.PARAM_SYMBOLS.index(sym)}];")
     printer = C99CodePrinter()
-    out = [f"/* {HEADER} */", "#include <math.h>", "#include <stdint.h>", ""]
+    repl, reduced = sp.cse(h.coefs, symbols=sp.numbered_symbols("c"), optimizations="basic")
+    for sym, expr in repl:
+        out.append(f"    const double {sym} = {printer.doprint(expr)};")
+    for k, expr in enumerate(reduced):
+        out.append(f"    coef[{k}] = {printer.doprint(expr)};")
+    out.append("}")
+    out.append("")
+    now, before = flop_counts(h), former_counts(outputs)
+    out.append(
+        f"/* The state-dependent part, element i at [i * s] (s = 1: one robot; GEEROS_BLOCK: one"
+        f"\n   lane of a block). Per call: {now['mul']} mul, {now['add']} add, {now['div']} div,"
+        f" {now['sincos']} geeros_sincos; the former\n   rhs (CSE, no hoisting): {before['mul']}"
+        f" mul, {before['add']} add/sub, {before['div']} div, {before['pow']} pow,"
+        f" {before['trig']} sin/cos. */"
+    )
+    out.append(
+        f"GEEROS_LANE void {name}_lane(const double *x, const double *u, const double *w,"
+        f"\n                               const double *k, double *out, const int s) {{"
+    )
+    for g, syms in groups:
+        if g == "p":
+            continue
+        for i, sym in enumerate(syms):
+            if sym in h.gens or any(sym == a for a, _, _ in h.angles):
+                out.append(f"    const double {sym} = {g}[{i} * s];")
+    for a, sn, cn in h.angles:
+        out.append(f"    double {sn}, {cn};")
+        out.append(f"    geeros_sincos({a}, &{sn}, &{cn});")
+    for m, parent, gi in _monomials(h):
+        left = _mono_name(h.gens, parent)
+        out.append(f"    const double {_mono_name(h.gens, m)} = {left}*{h.gens[gi]};")
+    for i, d in enumerate(h.dens):
+        out.append(f"    const double inv{i} = 1.0/({_poly_c(h.gens, d)});")
+    for i, (terms, di) in enumerate(h.outputs):
+        poly = _poly_c(h.gens, terms)
+        out.append(
+            f"    out[{i} * s] = " + (f"({poly})*inv{di};" if di is not None else f"{poly};")
+        )
+    out.append("}")
+    out.append(_HOISTED_DRIVERS_C.format(name=name, nx=nx, upper=upper))
+    return out
+
+
+class _LanePrinter(C99CodePrinter):
+    """C99 with small integer powers as products (no pow call inside a lane loop)."""
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        e = expr.exp
+        if e.is_Integer and 2 <= int(e) <= 4:
+            base = self.parenthesize(expr.base, precedence(expr))
+            return "*".join([base] * int(e))
+        return str(super()._print_Pow(expr))
+
+
+def _plain_c(name: str, groups: list[tuple[str, tuple[sp.Symbol, ...]]],
+             outputs: list[sp.Expr]) -> list[str]:  # fmt: skip
+    """A one-robot kernel printed as it is (CSE), its sines and cosines by geeros_sincos."""
+    printer = C99CodePrinter()
+    outs, angles = _trig_to_symbols(outputs)
+    sig = ", ".join(f"const double *{g}" for g, _ in groups)
+    out = [f"void geeros_{name}({sig}, double *out) {{"]
+    used = set().union(*(e.free_symbols for e in outs)) | {a for a, _, _ in angles}
+    for g, syms in groups:
+        for k, sym in enumerate(syms):
+            if sym in used:
+                out.append(f"    const double {sym} = {g}[{k}];")
+    for a, sn, cn in angles:
+        out.append(f"    double {sn}, {cn};")
+        out.append(f"    geeros_sincos({a}, &{sn}, &{cn});")
+    repl, reduced = _cse(outs)
+    for sym, expr in repl:
+        out.append(f"    const double {sym} = {printer.doprint(expr)};")
+    for k, expr in enumerate(reduced):
+        out.append(f"    out[{k}] = {printer.doprint(expr)};")
+    out.append("}")
+    out.append("")
+    return out
+
+
+def _imu_c(groups: list[tuple[str, tuple[sp.Symbol, ...]]], outputs: list[sp.Expr]) -> list[str]:
+    """The IMU kinematics as a lane evaluation, its scalar and its block function."""
+    printer = _LanePrinter()
+    outs, angles = _trig_to_symbols(outputs)
+    used = set().union(*(e.free_symbols for e in outs)) | {a for a, _, _ in angles}
+    g_sym = s.g
+    if used & set(s.PARAM_SYMBOLS) - {g_sym}:
+        raise RuntimeError("the IMU kinematics use parameters other than g")
+    out = [
+        "/* IMU kinematics, element i at [i * s]: scalar and block arithmetic. */",
+        "GEEROS_LANE void imu_lane(const double *x, const double *dx, const double g,"
+        "\n                            const double h, double *out, const int s) {",
+    ]
+    for grp, syms in groups:
+        if grp not in ("x", "dx"):
+            continue
+        for k, sym in enumerate(syms):
+            if sym in used:
+                out.append(f"    const double {sym} = {grp}[{k} * s];")
+    for a, sn, cn in angles:
+        out.append(f"    double {sn}, {cn};")
+        out.append(f"    geeros_sincos({a}, &{sn}, &{cn});")
+    repl, reduced = _cse(outs)
+    for sym, expr in repl:
+        out.append(f"    const double {sym} = {printer.doprint(expr)};")
+    for k, expr in enumerate(reduced):
+        out.append(f"    out[{k} * s] = {printer.doprint(expr)};")
+    out.append("}")
+    ig = s.PARAM_SYMBOLS.index(g_sym)
+    out.append(_IMU_DRIVERS_C.replace("@G@", str(ig)))
+    return out
+
+
+_IMU_DRIVERS_C = """
+void geeros_imu(const double *x, const double *dx, const double *p, const double *height,
+                double *out) {
+    imu_lane(x, dx, p[@G@], height[0], out, 1);
+}
+
+void geeros_imu_block(const double *restrict x, const double *restrict dx,
+                      const double *restrict g, const double *restrict height,
+                      double *restrict out) {
+    GEEROS_SIMD
+    for (int j = 0; j < GEEROS_BLOCK; ++j)
+        imu_lane(x + j, dx + j, g[j], height[j], out + j, GEEROS_BLOCK);
+}
+"""
+
+
+def generate_c() -> str:
+    """Source of ``model/_kernels.c``: one-robot and block kernels, RK4 and tick drivers."""
+    out = [f"/* {HEADER} */", "#include <math.h>", "#include <stdint.h>", "#include <string.h>"]
+    out.append(_SINCOS_C)
+    nx = {"rigid": 8, "inductance": 10}
     for name, (groups, outputs) in kernel_expressions().items():
-        sig = ", ".join(f"const double *{g}" for g, _ in groups)
-        out.append(f"void geeros_{name}({sig}, double *out) {{")
-        used = set().union(*(e.free_symbols for e in outputs))
-        for g, syms in groups:
-            for k, sym in enumerate(syms):
-                if sym in used:
-                    out.append(f"    const double {sym} = {g}[{k}];")
-        repl, reduced = _cse(outputs)
-        for sym, expr in repl:
-            out.append(f"    const double {sym} = {printer.doprint(expr)};")
-        for k, expr in enumerate(reduced):
-            out.append(f"    out[{k}] = {printer.doprint(expr)};")
-        out.append("}")
-        out.append("")
-    rk4, tick = [], []
+        if name == "imu":
+            out.extend(_imu_c(groups, outputs))
+        elif name.endswith("_rhs"):
+            kernel = name.removesuffix("_rhs")
+            out.extend(_hoisted_c(kernel, nx[kernel.removeprefix("seed_")], groups, outputs))
+        else:
+            out.extend(_plain_c(name, groups, outputs))
+    tick = []
     for prefix in EQUATIONS.values():
-        for variant, nx in (("rigid", 8), ("inductance", 10)):
-            name = f"{prefix}{variant}"
-            rk4.append(_RK4_DRIVER_C.format(name=name, nx=nx))
-            tick.append(_TICK_DRIVER_C.format(name=name, nx=nx))
-    body = _RK4_C.replace("NP", str(len(s.PARAM_SYMBOLS)))
-    body = body.replace("@RK4_DRIVERS@", "\n".join(rk4)).replace("@TICK_DRIVERS@", "\n".join(tick))
-    out.append(body)
+        for variant, n in nx.items():
+            tick.append(_TICK_DRIVER_C.format(name=f"{prefix}{variant}", nx=n))
+    body = _TICK_C.replace("NP", str(len(s.PARAM_SYMBOLS)))
+    out.append(body.replace("@TICK_DRIVERS@", "\n".join(tick)))
     return "\n".join(out)
 
 
-# The integrator is not physics: classical RK4 with the input held (zero-order hold),
-# written once here for both variants. The NumPy twin is geeros.model.numeric.rk4_steps.
-_RK4_C = """
+_TICK_C = """
 typedef void (*rhs_fn)(const double *, const double *, const double *, const double *, double *);
 
-static void rk4_batch(rhs_fn f, int nx, int64_t N, int64_t nsteps, double h, double *x,
-                      const double *u, int64_t su, const double *w, int64_t sw,
-                      const double *p, int64_t sp) {
-    double k1[16], k2[16], k3[16], k4[16], xt[16];
-    for (int64_t r = 0; r < N; ++r) {
-        double *xr = x + r * nx;
-        const double *ur = u + r * su, *wr = w + r * sw, *pr = p + r * sp;
-        for (int64_t s = 0; s < nsteps; ++s) {
-            f(xr, ur, wr, pr, k1);
-            for (int i = 0; i < nx; ++i) xt[i] = xr[i] + 0.5 * h * k1[i];
-            f(xt, ur, wr, pr, k2);
-            for (int i = 0; i < nx; ++i) xt[i] = xr[i] + 0.5 * h * k2[i];
-            f(xt, ur, wr, pr, k3);
-            for (int i = 0; i < nx; ++i) xt[i] = xr[i] + h * k3[i];
-            f(xt, ur, wr, pr, k4);
-            for (int i = 0; i < nx; ++i)
-                xr[i] = xr[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-    }
-}
-
-@RK4_DRIVERS@
 /* What a control tick needs of N robots in one call: the state derivative dx (N, nx) and
    the IMU outputs imu (N, 5) at height h (N,). Inputs are per robot (no broadcasting). */
 static void tick_batch(rhs_fn f, int nx, int64_t N, const double *x, const double *u,
@@ -217,20 +547,154 @@ static void tick_batch(rhs_fn f, int nx, int64_t N, const double *x, const doubl
 """
 
 
-_RK4_DRIVER_C = """/* Advance N robots by nsteps RK4 steps of h seconds with inputs held
-   ({name} model). Strides su, sw, sp are 0 to share one input / disturbance /
-   parameter vector, or its length per robot. */
-void geeros_{name}_rk4(int64_t N, int64_t nsteps, double h, double *x, const double *u,
-                       int64_t su, const double *w, int64_t sw, const double *p, int64_t sp) {{
-    rk4_batch(geeros_{name}_rhs, {nx}, N, nsteps, h, x, u, su, w, sw, p, sp);
-}}
-"""
-
 _TICK_DRIVER_C = """void geeros_{name}_tick(int64_t N, const double *x, const double *u,
                        const double *w, const double *p, const double *h, double *dx,
                        double *imu) {{
     tick_batch(geeros_{name}_rhs, {nx}, N, x, u, w, p, h, dx, imu);
 }}
+"""
+
+_HOISTED_DRIVERS_C = """
+/* One robot: its coefficients, then the lane evaluation (the block functions' arithmetic). */
+void geeros_{name}_rhs(const double *x, const double *u, const double *w, const double *p,
+                       double *out) {{
+    double coef[GEEROS_{upper}_NCOEF];
+    geeros_{name}_coef(p, coef);
+    {name}_lane(x, u, w, coef, out, 1);
+}}
+
+GEEROS_LANE void {name}_lanes(const double *restrict x, const double *restrict u,
+                                const double *restrict w, const double *restrict coef,
+                                double *restrict out) {{
+    GEEROS_SIMD
+    for (int j = 0; j < GEEROS_BLOCK; ++j)
+        {name}_lane(x + j, u + j, w + j, coef + j, out + j, GEEROS_BLOCK);
+}}
+
+void geeros_{name}_rhs_block(const double *x, const double *u, const double *w,
+                             const double *coef, double *out) {{
+    {name}_lanes(x, u, w, coef, out);
+}}
+
+/* Advance N robots by nsteps RK4 steps of h seconds with inputs held ({name} model).
+   Strides su, sw, sp are 0 to share one input / disturbance / parameter vector, or its
+   length per robot. The same arithmetic as geeros_{name}_rk4_block, lane by lane. */
+void geeros_{name}_rk4(int64_t N, int64_t nsteps, double h, double *x, const double *u,
+                       int64_t su, const double *w, int64_t sw, const double *p, int64_t sp) {{
+    double coef[GEEROS_{upper}_NCOEF], k1[{nx}], k2[{nx}], k3[{nx}], k4[{nx}], xt[{nx}];
+    for (int64_t r = 0; r < N; ++r) {{
+        double *xr = x + r * {nx};
+        const double *ur = u + r * su, *wr = w + r * sw;
+        if (r == 0 || sp != 0) geeros_{name}_coef(p + r * sp, coef);
+        for (int64_t t = 0; t < nsteps; ++t) {{
+            {name}_lane(xr, ur, wr, coef, k1, 1);
+            for (int i = 0; i < {nx}; ++i) xt[i] = xr[i] + 0.5 * h * k1[i];
+            {name}_lane(xt, ur, wr, coef, k2, 1);
+            for (int i = 0; i < {nx}; ++i) xt[i] = xr[i] + 0.5 * h * k2[i];
+            {name}_lane(xt, ur, wr, coef, k3, 1);
+            for (int i = 0; i < {nx}; ++i) xt[i] = xr[i] + h * k3[i];
+            {name}_lane(xt, ur, wr, coef, k4, 1);
+            for (int i = 0; i < {nx}; ++i)
+                xr[i] = xr[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }}
+    }}
+}}
+
+/* The same RK4 for one block of GEEROS_BLOCK robots (structure of arrays). */
+void geeros_{name}_rk4_block(int64_t nsteps, double h, double *restrict x,
+                             const double *restrict u, const double *restrict w,
+                             const double *restrict coef) {{
+    enum {{ n = {nx} * GEEROS_BLOCK }};
+    double k1[n], k2[n], k3[n], k4[n], xt[n];
+    for (int64_t t = 0; t < nsteps; ++t) {{
+        {name}_lanes(x, u, w, coef, k1);
+        for (int i = 0; i < n; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+        {name}_lanes(xt, u, w, coef, k2);
+        for (int i = 0; i < n; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+        {name}_lanes(xt, u, w, coef, k3);
+        for (int i = 0; i < n; ++i) xt[i] = x[i] + h * k3[i];
+        {name}_lanes(xt, u, w, coef, k4);
+        for (int i = 0; i < n; ++i)
+            x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }}
+}}
+"""
+
+# Why our own sincos: libm's scalar sin/cos is a call the compiler cannot vectorise, and
+# libmvec's vector versions round differently from it, so a lane of a block would not give
+# the scalar path's numbers. This one is arithmetic only (no branches, no tables), written
+# once, inlined in every C kernel: scalar and vector code execute the same IEEE operations
+# (-ffp-contract=off, no fast-math) and agree bit for bit.
+_SINCOS_C = r"""
+#define GEEROS_BLOCK 8            /* lanes per block: 8 robots side by side (8 doubles = AVX-512) */
+#define GEEROS_HAVE_RK4_BLOCK 1
+const int geeros_block_lanes = GEEROS_BLOCK;
+/* Lane loops: no dependence between lanes (GCC vectorises them at -O3). */
+#define GEEROS_SIMD _Pragma("GCC ivdep")
+/* The lane evaluations must be inlined into the lane loops for these to vectorise. */
+#if defined(__GNUC__)
+#define GEEROS_LANE static inline __attribute__((always_inline))
+#else
+#define GEEROS_LANE static inline
+#endif
+
+/* sin(x) and cos(x), pure arithmetic and branch-free so that it vectorises.
+   Reduction: n = nearest integer to x * 2/pi (by the 1.5 * 2^52 shift), r = x - n pi/2 with
+   pi/2 in three 33-bit parts and a tail (Cody-Waite; the constants of fdlibm's __rem_pio2),
+   n * part exact for |n| < 2^20, the two roundings carried exactly (TwoSum) into r's tail.
+   Polynomials: fdlibm's __kernel_sin/__kernel_cos on [-pi/4, pi/4] (error < 1 ulp), with
+   the tail. Quadrant n mod 4 from the shifted value's low bits: swap and sign by bit masks.
+   Range: within 1 ulp of numpy's sin/cos for |x| <= 2^20 pi/2 ~ 1.647e6 (measured and
+   checked by tests/test_kernel_block.py: 10^6 random samples, multiples of pi/2, tiny
+   values, +-0); beyond, n * p1 rounds and the absolute error grows like |x| * 2^-53
+   (measured: 7e-10 at |x| ~ 1e7, 8e-9 at 1e8); past 2^51 the shift no longer rounds and
+   the result is meaningless. NaN and +-inf give NaN. */
+GEEROS_LANE void geeros_sincos(double x, double *sin_out, double *cos_out) {
+    const double shift = 6755399441055744.0;          /* 1.5 * 2^52 */
+    const double p1 = 1.57079632673412561417e+00;     /* pi/2, first 33 bits */
+    const double p2 = 6.07710050630396597660e-11;     /* next 33 bits */
+    const double p3 = 2.02226624871116645580e-21;     /* next 33 bits */
+    const double p3t = 8.47842766036889956997e-32;    /* pi/2 - p1 - p2 - p3 */
+    const double t = x * 6.36619772367581382433e-01 + shift;   /* 2/pi */
+    const double fn = t - shift;
+    uint64_t q;
+    memcpy(&q, &t, sizeof q);
+    const double a = x - fn * p1;                     /* exact (Sterbenz) */
+    const double b = -(fn * p2), r1 = a + b;          /* TwoSum: r1 + e1 = a + b exactly */
+    const double bb1 = r1 - a, e1 = (a - (r1 - bb1)) + (b - bb1);
+    const double c = -(fn * p3), r2 = r1 + c;
+    const double bb2 = r2 - r1, e2 = (r1 - (r2 - bb2)) + (c - bb2);
+    const double nlo = fn * p3t - (e1 + e2);          /* minus the tail: sin(-0) = -0 */
+    const double y0 = r2 - nlo, y1 = (r2 - y0) - nlo; /* r = y0 + y1, |y1| <= ulp(y0) / 2 */
+    const double z = y0 * y0, zz = z * z;
+    const double sr = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
+        + z * 2.75573137070700676789e-06) + z * zz * (-2.50507602534068634195e-08
+        + z * 1.58969099521155010221e-10);
+    const double v = z * y0;
+    const double sn = y0 - ((z * (0.5 * y1 - v * sr) - y1) - v * -1.66666666666666324348e-01);
+    const double cr = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+        + z * 2.48015872894767294178e-05)) + zz * zz * (-2.75573143513906633035e-07
+        + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+    const double hz = 0.5 * z, wc = 1.0 - hz;
+    const double cs = wc + (((1.0 - wc) - hz) + (z * cr - y0 * y1));
+    uint64_t sb, cb;
+    memcpy(&sb, &sn, sizeof sb);
+    memcpy(&cb, &cs, sizeof cb);
+    const uint64_t swap = (uint64_t)0 - (q & 1);      /* odd quadrant: sin <-> cos */
+    const uint64_t ssign = (q & 2) << 62;             /* quadrants 2, 3: -sin */
+    const uint64_t csign = ((q ^ (q >> 1)) & 1) << 63; /* quadrants 1, 2: -cos */
+    const uint64_t so = ((sb & ~swap) | (cb & swap)) ^ ssign;
+    const uint64_t co = ((cb & ~swap) | (sb & swap)) ^ csign;
+    memcpy(sin_out, &so, sizeof so);
+    memcpy(cos_out, &co, sizeof co);
+}
+
+/* geeros_sincos over an array (for the tests and benchmarks). */
+void geeros_sincos_array(int64_t n, const double *restrict x, double *restrict s,
+                         double *restrict c) {
+    GEEROS_SIMD
+    for (int64_t i = 0; i < n; ++i) geeros_sincos(x[i], s + i, c + i);
+}
 """
 
 
