@@ -10,10 +10,13 @@ models (the exact one, ``rigid``, and the seed's, ``seed_rigid``):
 
 The kernels are compiled as :mod:`geeros.sim.fast` compiles the closed loop
 (``FAST_FLAGS`` on top of :data:`geeros.model.ckernels.CFLAGS`). ``--source`` times another
-kernel file (e.g. an older ``_kernels.c``) the same way. Ratios are printed against the
-scalar path of the same run: the machine is shared, absolute figures are noisy.
+kernel file the same way; ``--reference`` times an older kernel file's scalar path in
+the same run (e.g. ``git show cb7ab7d:src/geeros/model/_kernels.c > /tmp/old.c``, the
+kernels before hoisting). Ratios are printed against the reference's scalar path (else
+this source's): the machine is shared, absolute figures are noisy, ratios less so.
 
-Run: ``python benchmarks/bench_kernels.py [--robots 512] [--steps 1000] [--repeat 5]``
+Run: ``python benchmarks/bench_kernels.py [--robots 512] [--steps 1000] [--repeat 5]
+[--reference OLD_KERNELS.c]``
 """
 
 from __future__ import annotations
@@ -35,13 +38,22 @@ from geeros.sim import fast
 _dptr = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 
 
-def _best(fn: Callable[[], object], repeat: int) -> float:
-    best = math.inf
+Case = tuple[str, str, Callable[[], object], int]  # kernel, path, timed call, robot-steps
+
+
+def best_rates(cases: list[Case], repeat: int) -> list[tuple[str, str, float]]:
+    """Robot-steps/s of each case, the best of ``repeat`` rounds over all cases in turn.
+
+    Round robin rather than case after case: a burst of load on the shared machine then
+    slows every case, not one, and the ratios hold.
+    """
+    best = [math.inf] * len(cases)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        for i, (_, _, fn, _) in enumerate(cases):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return [(k, path, n / b) for (k, path, _, n), b in zip(cases, best, strict=True)]
 
 
 def _lanes(source: Path) -> int:
@@ -51,9 +63,9 @@ def _lanes(source: Path) -> int:
     return 0
 
 
-def _rates(lib: ctypes.CDLL, kernel: str, nx: int, lanes: int, robots: int, steps: int,
-           repeat: int) -> list[tuple[str, str, float]]:  # fmt: skip
-    """One kernel's scalar and (if ``lanes``) block robot-steps/s."""
+def _cases(lib: ctypes.CDLL, kernel: str, nx: int, lanes: int, robots: int,
+           steps: int) -> list[Case]:  # fmt: skip
+    """One kernel's scalar and (if ``lanes``) block RK4 calls."""
     rng = np.random.default_rng(0)
     p = preset("rigid").as_array()
     x0 = np.zeros((robots, nx))
@@ -70,7 +82,7 @@ def _rates(lib: ctypes.CDLL, kernel: str, nx: int, lanes: int, robots: int, step
     def scalar() -> None:
         rk4(robots, steps, 1e-3, x, u, 2, w, 3, ps, len(p))
 
-    out = [(kernel, "scalar", robots * steps / _best(scalar, repeat))]
+    out: list[Case] = [(kernel, "scalar", scalar, robots * steps)]
     if not lanes:
         return out
     ncoef = ctypes.c_int.in_dll(lib, f"geeros_{kernel}_ncoef").value
@@ -94,33 +106,41 @@ def _rates(lib: ctypes.CDLL, kernel: str, nx: int, lanes: int, robots: int, step
         for xb, ub, wb, cb in blocks:
             blk(steps, 1e-3, xb, ub, wb, cb)
 
-    out.append((kernel, "block", nb * lanes * steps / _best(block, repeat)))
+    out.append((kernel, "block", block, nb * lanes * steps))
     return out
 
 
-def run(source: Path, robots: int, steps: int, repeat: int) -> list[tuple[str, str, float]]:
-    """(kernel, path, robot-steps/s) for every kernel and path the source has."""
+def cases(source: Path, robots: int, steps: int) -> list[Case]:
+    """Every kernel and path the source has."""
     lib = ckernels.build((source,), "geeros-bench-kernels", flags=fast.FAST_FLAGS)
     lanes = _lanes(source)
     out = []
     for kernel in ("rigid", "seed_rigid"):
-        out += _rates(lib, kernel, 8, lanes, robots, steps, repeat)
+        out += _cases(lib, kernel, 8, lanes, robots, steps)
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print robot-steps/s per kernel and path, and each ratio to the scalar path."""
+    """Print robot-steps/s per kernel and path, and each ratio to the baseline."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=512)
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--source", type=Path, default=ckernels.SOURCE)
+    ap.add_argument("--reference", type=Path, default=None)
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
-    rows = run(a.source, a.robots, a.steps, a.repeat)
-    base = {k: v for k, path, v in rows if path == "scalar"}
+    todo = []
+    if a.reference is not None:
+        ref = cases(a.reference, a.robots, a.steps)
+        todo += [(k, "ref-" + path, fn, n) for k, path, fn, n in ref if path == "scalar"]
+    todo += cases(a.source, a.robots, a.steps)
+    rows = best_rates(todo, a.repeat)
+    base_path = "ref-scalar" if a.reference is not None else "scalar"
+    base = {k: v for k, path, v in rows if path == base_path}
     print(f"RK4 at 1 ms, single thread, {a.robots} robots x {a.steps} steps ({a.source.name})")
-    for kernel, path, v in rows:
-        print(f"{kernel:12s} {path:7s} {v / 1e6:8.2f} M robot-steps/s  x{v / base[kernel]:.2f}")
+    for kernel, path, v in sorted(rows, key=lambda r: r[0]):
+        ratio = v / base[kernel]
+        print(f"{kernel:12s} {path:10s} {v / 1e6:8.2f} M robot-steps/s  x{ratio:.2f}")
     return 0
 
 

@@ -18,6 +18,15 @@ last axis; the C versions take one robot per call, plus batch RK4 and tick drive
   ``seed_inductance_jacobian``: the same from the seed's equations (eqs. 47-55).
 * ``energy(x, p)``: kinetic (eqs. 17, 19 with the full rigid body) and potential (eq. 21).
 * ``imu(x, dx, p, height)``: specific force and angular rate at ``height`` on the body.
+
+In C the right-hand sides are hoisted (:func:`hoist`): ``geeros_KERNEL_coef(p, coef)``
+computes a robot's parameter-only coefficients once, and one inline lane function
+evaluates the state-dependent part (polynomials in the state, sines and cosines by
+``geeros_sincos``, :func:`flop_counts`). That function serves the scalar kernels
+(``geeros_KERNEL_rhs``, ``geeros_KERNEL_rk4``, ``geeros_KERNEL_tick``, signatures
+unchanged) and the block kernels over ``GEEROS_BLOCK`` robots in structure-of-arrays
+layout (``geeros_KERNEL_rhs_block``, ``geeros_KERNEL_rk4_block``, ``geeros_imu_block``),
+so every lane gives the scalar function's bits (``tests/test_kernel_block.py``).
 """
 
 from __future__ import annotations
