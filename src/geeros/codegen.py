@@ -506,9 +506,9 @@ void geeros_imu(const double *x, const double *dx, const double *p, const double
     imu_lane(x, dx, p[@G@], height[0], out, 1);
 }
 
-void geeros_imu_block(const double *restrict x, const double *restrict dx,
-                      const double *restrict g, const double *restrict height,
-                      double *restrict out) {
+GEEROS_WIDE void geeros_imu_block(const double *restrict x, const double *restrict dx,
+                                  const double *restrict g, const double *restrict height,
+                                  double *restrict out) {
     GEEROS_SIMD
     for (int j = 0; j < GEEROS_BLOCK; ++j)
         imu_lane(x + j, dx + j, g[j], height[j], out + j, GEEROS_BLOCK);
@@ -580,8 +580,8 @@ GEEROS_LANE void {name}_lanes(const double *restrict x, const double *restrict u
         {name}_lane(x + j, u + j, w + j, coef + j, out + j, GEEROS_BLOCK);
 }}
 
-void geeros_{name}_rhs_block(const double *x, const double *u, const double *w,
-                             const double *coef, double *out) {{
+GEEROS_WIDE void geeros_{name}_rhs_block(const double *x, const double *u,
+                                         const double *w, const double *coef, double *out) {{
     {name}_lanes(x, u, w, coef, out);
 }}
 
@@ -610,9 +610,9 @@ void geeros_{name}_rk4(int64_t N, int64_t nsteps, double h, double *x, const dou
 }}
 
 /* The same RK4 for one block of GEEROS_BLOCK robots (structure of arrays). */
-void geeros_{name}_rk4_block(int64_t nsteps, double h, double *restrict x,
-                             const double *restrict u, const double *restrict w,
-                             const double *restrict coef) {{
+GEEROS_WIDE void geeros_{name}_rk4_block(int64_t nsteps, double h, double *restrict x,
+                                         const double *restrict u, const double *restrict w,
+                                         const double *restrict coef) {{
     enum {{ n = {nx} * GEEROS_BLOCK }};
     double k1[n], k2[n], k3[n], k4[n], xt[n];
     for (int64_t t = 0; t < nsteps; ++t) {{
@@ -640,6 +640,14 @@ _SINCOS_C = r"""
 const int geeros_block_lanes = GEEROS_BLOCK;
 /* Lane loops: no dependence between lanes (GCC vectorises them at -O3). */
 #define GEEROS_SIMD _Pragma("GCC ivdep")
+/* The block functions' lane loops of 8 doubles fill one AVX-512 register where GCC would
+   otherwise use two 256-bit ones (about 1.4x, benchmarks/bench_kernels.py); only there:
+   512-bit code elsewhere (the scalar kernels) runs slower on this machine. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define GEEROS_WIDE __attribute__((target("prefer-vector-width=512")))
+#else
+#define GEEROS_WIDE
+#endif
 /* The lane evaluations must be inlined into the lane loops for these to vectorise. */
 #if defined(__GNUC__)
 #define GEEROS_LANE static inline __attribute__((always_inline))
@@ -699,8 +707,8 @@ GEEROS_LANE void geeros_sincos(double x, double *sin_out, double *cos_out) {
 }
 
 /* geeros_sincos over an array (for the tests and benchmarks). */
-void geeros_sincos_array(int64_t n, const double *restrict x, double *restrict s,
-                         double *restrict c) {
+GEEROS_WIDE void geeros_sincos_array(int64_t n, const double *restrict x,
+                                     double *restrict s, double *restrict c) {
     GEEROS_SIMD
     for (int64_t i = 0; i < n; ++i) geeros_sincos(x[i], s + i, c + i);
 }

@@ -8,6 +8,14 @@
 const int geeros_block_lanes = GEEROS_BLOCK;
 /* Lane loops: no dependence between lanes (GCC vectorises them at -O3). */
 #define GEEROS_SIMD _Pragma("GCC ivdep")
+/* The block functions' lane loops of 8 doubles fill one AVX-512 register where GCC would
+   otherwise use two 256-bit ones (about 1.4x, benchmarks/bench_kernels.py); only there:
+   512-bit code elsewhere (the scalar kernels) runs slower on this machine. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define GEEROS_WIDE __attribute__((target("prefer-vector-width=512")))
+#else
+#define GEEROS_WIDE
+#endif
 /* The lane evaluations must be inlined into the lane loops for these to vectorise. */
 #if defined(__GNUC__)
 #define GEEROS_LANE static inline __attribute__((always_inline))
@@ -67,8 +75,8 @@ GEEROS_LANE void geeros_sincos(double x, double *sin_out, double *cos_out) {
 }
 
 /* geeros_sincos over an array (for the tests and benchmarks). */
-void geeros_sincos_array(int64_t n, const double *restrict x, double *restrict s,
-                         double *restrict c) {
+GEEROS_WIDE void geeros_sincos_array(int64_t n, const double *restrict x,
+                                     double *restrict s, double *restrict c) {
     GEEROS_SIMD
     for (int64_t i = 0; i < n; ++i) geeros_sincos(x[i], s + i, c + i);
 }
@@ -250,8 +258,8 @@ GEEROS_LANE void rigid_lanes(const double *restrict x, const double *restrict u,
         rigid_lane(x + j, u + j, w + j, coef + j, out + j, GEEROS_BLOCK);
 }
 
-void geeros_rigid_rhs_block(const double *x, const double *u, const double *w,
-                             const double *coef, double *out) {
+GEEROS_WIDE void geeros_rigid_rhs_block(const double *x, const double *u,
+                                         const double *w, const double *coef, double *out) {
     rigid_lanes(x, u, w, coef, out);
 }
 
@@ -280,9 +288,9 @@ void geeros_rigid_rk4(int64_t N, int64_t nsteps, double h, double *x, const doub
 }
 
 /* The same RK4 for one block of GEEROS_BLOCK robots (structure of arrays). */
-void geeros_rigid_rk4_block(int64_t nsteps, double h, double *restrict x,
-                             const double *restrict u, const double *restrict w,
-                             const double *restrict coef) {
+GEEROS_WIDE void geeros_rigid_rk4_block(int64_t nsteps, double h, double *restrict x,
+                                         const double *restrict u, const double *restrict w,
+                                         const double *restrict coef) {
     enum { n = 8 * GEEROS_BLOCK };
     double k1[n], k2[n], k3[n], k4[n], xt[n];
     for (int64_t t = 0; t < nsteps; ++t) {
@@ -484,8 +492,8 @@ GEEROS_LANE void inductance_lanes(const double *restrict x, const double *restri
         inductance_lane(x + j, u + j, w + j, coef + j, out + j, GEEROS_BLOCK);
 }
 
-void geeros_inductance_rhs_block(const double *x, const double *u, const double *w,
-                             const double *coef, double *out) {
+GEEROS_WIDE void geeros_inductance_rhs_block(const double *x, const double *u,
+                                         const double *w, const double *coef, double *out) {
     inductance_lanes(x, u, w, coef, out);
 }
 
@@ -514,9 +522,9 @@ void geeros_inductance_rk4(int64_t N, int64_t nsteps, double h, double *x, const
 }
 
 /* The same RK4 for one block of GEEROS_BLOCK robots (structure of arrays). */
-void geeros_inductance_rk4_block(int64_t nsteps, double h, double *restrict x,
-                             const double *restrict u, const double *restrict w,
-                             const double *restrict coef) {
+GEEROS_WIDE void geeros_inductance_rk4_block(int64_t nsteps, double h, double *restrict x,
+                                         const double *restrict u, const double *restrict w,
+                                         const double *restrict coef) {
     enum { n = 10 * GEEROS_BLOCK };
     double k1[n], k2[n], k3[n], k4[n], xt[n];
     for (int64_t t = 0; t < nsteps; ++t) {
@@ -1327,8 +1335,8 @@ GEEROS_LANE void seed_rigid_lanes(const double *restrict x, const double *restri
         seed_rigid_lane(x + j, u + j, w + j, coef + j, out + j, GEEROS_BLOCK);
 }
 
-void geeros_seed_rigid_rhs_block(const double *x, const double *u, const double *w,
-                             const double *coef, double *out) {
+GEEROS_WIDE void geeros_seed_rigid_rhs_block(const double *x, const double *u,
+                                         const double *w, const double *coef, double *out) {
     seed_rigid_lanes(x, u, w, coef, out);
 }
 
@@ -1357,9 +1365,9 @@ void geeros_seed_rigid_rk4(int64_t N, int64_t nsteps, double h, double *x, const
 }
 
 /* The same RK4 for one block of GEEROS_BLOCK robots (structure of arrays). */
-void geeros_seed_rigid_rk4_block(int64_t nsteps, double h, double *restrict x,
-                             const double *restrict u, const double *restrict w,
-                             const double *restrict coef) {
+GEEROS_WIDE void geeros_seed_rigid_rk4_block(int64_t nsteps, double h, double *restrict x,
+                                         const double *restrict u, const double *restrict w,
+                                         const double *restrict coef) {
     enum { n = 8 * GEEROS_BLOCK };
     double k1[n], k2[n], k3[n], k4[n], xt[n];
     for (int64_t t = 0; t < nsteps; ++t) {
@@ -1551,8 +1559,8 @@ GEEROS_LANE void seed_inductance_lanes(const double *restrict x, const double *r
         seed_inductance_lane(x + j, u + j, w + j, coef + j, out + j, GEEROS_BLOCK);
 }
 
-void geeros_seed_inductance_rhs_block(const double *x, const double *u, const double *w,
-                             const double *coef, double *out) {
+GEEROS_WIDE void geeros_seed_inductance_rhs_block(const double *x, const double *u,
+                                         const double *w, const double *coef, double *out) {
     seed_inductance_lanes(x, u, w, coef, out);
 }
 
@@ -1581,9 +1589,9 @@ void geeros_seed_inductance_rk4(int64_t N, int64_t nsteps, double h, double *x, 
 }
 
 /* The same RK4 for one block of GEEROS_BLOCK robots (structure of arrays). */
-void geeros_seed_inductance_rk4_block(int64_t nsteps, double h, double *restrict x,
-                             const double *restrict u, const double *restrict w,
-                             const double *restrict coef) {
+GEEROS_WIDE void geeros_seed_inductance_rk4_block(int64_t nsteps, double h, double *restrict x,
+                                         const double *restrict u, const double *restrict w,
+                                         const double *restrict coef) {
     enum { n = 10 * GEEROS_BLOCK };
     double k1[n], k2[n], k3[n], k4[n], xt[n];
     for (int64_t t = 0; t < nsteps; ++t) {
@@ -2215,9 +2223,9 @@ void geeros_imu(const double *x, const double *dx, const double *p, const double
     imu_lane(x, dx, p[12], height[0], out, 1);
 }
 
-void geeros_imu_block(const double *restrict x, const double *restrict dx,
-                      const double *restrict g, const double *restrict height,
-                      double *restrict out) {
+GEEROS_WIDE void geeros_imu_block(const double *restrict x, const double *restrict dx,
+                                  const double *restrict g, const double *restrict height,
+                                  double *restrict out) {
     GEEROS_SIMD
     for (int j = 0; j < GEEROS_BLOCK; ++j)
         imu_lane(x + j, dx + j, g[j], height[j], out + j, GEEROS_BLOCK);

@@ -75,11 +75,9 @@ HEADER = Path(__file__).with_name("_fastloop_spec.h")
 HEADERS = (HEADER, noise.HEADER, ckernels.SOURCE)  # _fastloop.c includes the kernels
 #: Optimisation for this machine; without them if the compiler refuses them.
 #: (-fno-math-errno changes no value, only whether libm sets errno; -fno-semantic-interposition
-#: lets the RK4 inline the exported right-hand sides; -mprefer-vector-width=512 lets the
-#: kernels' lane loops of 8 doubles fill one AVX-512 register where GCC would otherwise use
-#: two 256-bit ones: about 1.5x on the block RK4, benchmarks/bench_kernels.py.)
-FAST_FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fno-math-errno",
-              "-fno-semantic-interposition", "-pthread")  # fmt: skip
+#: lets the RK4 inline the exported right-hand sides.)
+FAST_FLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fno-semantic-interposition",
+              "-pthread")  # fmt: skip
 PORTABLE_FLAGS = ("-fno-math-errno", "-fno-semantic-interposition", "-pthread")
 
 #: Signals the C loop records after the states, in its order (engine's record order).
