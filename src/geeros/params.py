@@ -26,6 +26,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import warnings
@@ -370,34 +371,9 @@ class ParameterSet:
             One message (English or French, :func:`geeros.i18n.tr`) per broken
             inequality; empty for a consistent body.
         """
-        out = []
-        body = {"J_theta": self.J_theta, "J_psi": self.J_psi, "J_roll": self.J_roll}
-        for big in body:
-            a, b = (k for k in body if k != big)
-            if body[a] + body[b] < body[big] * (1 - 1e-12):
-                out.append(
-                    _t(
-                        "the body's inertias break {a} + {b} >= {big} ({body:g} + {body2:g} < "
-                        "{body3:g} kg m^2): no rigid body has them (the seed's eq. 56 takes "
-                        "J_roll = J_psi); preset 'rigid' is a consistent body",
-                        a=a,
-                        b=b,
-                        big=big,
-                        body=body[a],
-                        body2=body[b],
-                        body3=body[big],
-                    )
-                )
-        if 2 * self.J_Wd < self.J_W * (1 - 1e-12):
-            out.append(
-                _t(
-                    "the wheel's inertias break 2 J_Wd >= J_W (2 x {J_Wd:g} < {J_W:g} kg m^2): "
-                    "no rigid wheel has them (the seed neglects J_Wd)",
-                    J_Wd=self.J_Wd,
-                    J_W=self.J_W,
-                )
-            )
-        return out
+        return list(
+            _violations(self.J_theta, self.J_psi, self.J_roll, self.J_W, self.J_Wd, language())
+        )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any], name: str = "custom") -> ParameterSet:
@@ -781,3 +757,39 @@ def save_toml(params: ParameterSet, path: str | os.PathLike[str]) -> None:
     body = tomli_w.dumps({"params": params.to_dict()})
     header = f"# geeros parameter set {params.name!r} (SI units, eq. 56; K split into K_t, K_b)\n"
     write_text_atomic(path, header + body)
+
+
+@functools.lru_cache(maxsize=256)
+def _violations(J_theta: float, J_psi: float, J_roll: float, J_W: float, J_Wd: float,
+                lang: str) -> tuple[str, ...]:  # fmt: skip
+    """:meth:`ParameterSet.rigid_body_violations` for these inertias (cached: a study builds
+    a set per robot and mostly varies other parameters)."""
+    del lang  # part of the cache key: the messages are in the language of the call
+    out = []
+    body = {"J_theta": J_theta, "J_psi": J_psi, "J_roll": J_roll}
+    for big in body:
+        a, b = (k for k in body if k != big)
+        if body[a] + body[b] < body[big] * (1 - 1e-12):
+            out.append(
+                _t(
+                    "the body's inertias break {a} + {b} >= {big} ({body:g} + {body2:g} < "
+                    "{body3:g} kg m^2): no rigid body has them (the seed's eq. 56 takes "
+                    "J_roll = J_psi); preset 'rigid' is a consistent body",
+                    a=a,
+                    b=b,
+                    big=big,
+                    body=body[a],
+                    body2=body[b],
+                    body3=body[big],
+                )
+            )
+    if 2 * J_Wd < J_W * (1 - 1e-12):
+        out.append(
+            _t(
+                "the wheel's inertias break 2 J_Wd >= J_W (2 x {J_Wd:g} < {J_W:g} kg m^2): "
+                "no rigid wheel has them (the seed neglects J_Wd)",
+                J_Wd=J_Wd,
+                J_W=J_W,
+            )
+        )
+    return tuple(out)
