@@ -42,7 +42,8 @@ def test_ctypes_mirror_has_the_c_layout(tmp_path) -> None:  # type: ignore[no-un
     lines = ["#include <stdio.h>", "#include <stddef.h>", f'#include "{robot.C_HEADER}"',
              "int main(void) {"]  # fmt: skip
     for struct, fields in (("geeros_fast_config", robot.FAST_CONFIG_FIELDS),
-                           ("geeros_fast_arrays", robot.FAST_ARRAYS_FIELDS)):  # fmt: skip
+                           ("geeros_fast_arrays", robot.FAST_ARRAYS_FIELDS),
+                           ("geeros_fast_state", robot.FAST_STATE_FIELDS)):  # fmt: skip
         lines.append(f'printf("{struct} %zu\\n", sizeof({struct}));')
         for name, _, _ in fields:
             lines.append(f'printf("{name} %zu\\n", offsetof({struct}, {name}));')
@@ -54,7 +55,8 @@ def test_ctypes_mirror_has_the_c_layout(tmp_path) -> None:  # type: ignore[no-un
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
     c_layout = [tuple(line.split()) for line in out.splitlines()]
     py_layout = []
-    for cls, struct in ((fast._Config, "geeros_fast_config"), (fast._Arrays, "geeros_fast_arrays")):
+    for cls, struct in ((fast._Config, "geeros_fast_config"), (fast._Arrays, "geeros_fast_arrays"),
+                        (fast._State, "geeros_fast_state")):  # fmt: skip
         py_layout.append((struct, str(ctypes.sizeof(cls))))
         py_layout += [(name, str(getattr(cls, name).offset)) for name, _ in cls._fields_]
     assert c_layout == py_layout

@@ -291,15 +291,64 @@ def test_profile_samples_equal_the_scalar_call():
     np.testing.assert_array_equal(fast.profile_samples(Profile(), t), np.zeros(200))
 
 
-def test_compiled_batch_reports_progress_per_robot_and_the_same_result():
-    # A long batch shows progress: the compiled loop reports the fraction of robots done,
-    # about every 1 % (here every 2 of 250 robots), increasing to exactly 1; reporting
-    # does not change the result.
+def test_compiled_batch_reports_progress_per_block_and_the_same_result():
+    # A long batch shows progress: the compiled loop reports the fraction of robots done
+    # about every 1 % (every 2 of 250 robots), as each block of GEEROS_BLOCK = 8 robots
+    # finishes (each crosses a multiple of 2): 31 full blocks and the last 2 robots,
+    # increasing to exactly 1; reporting does not change the result.
     cfg = SimConfig(duration=0.5, seed=3)
     seen: list[float] = []
     with_progress = simulate(cfg, n=250, progress=seen.append, fast=True)
-    assert len(seen) == 125 and seen[0] == pytest.approx(2 / 250) and seen[-1] == 1.0
+    assert len(seen) == 32 and seen[0] == pytest.approx(8 / 250) and seen[-1] == 1.0
     assert all(b > a for a, b in itertools.pairwise(seen))
     plain = simulate(cfg, n=250, fast=True)
     for k in plain.signals:
         assert np.array_equal(with_progress.signals[k], plain.signals[k]), k
+
+
+@pytest.mark.parametrize("sensors", [SensorConfig(), SensorConfig(imu_timing=False, astar_phase=False)],
+                         ids=["substeps", "whole-period"])  # fmt: skip
+def test_lockstep_blocks_do_not_change_a_robot(monkeypatch, sensors):
+    # The batch driver runs robots in lockstep blocks of GEEROS_BLOCK = 8 (the last one
+    # padded with copies of its last robot). 19 different robots (bodies, tilts, one that
+    # falls to the ground early and lies frozen beside running lanes), realistic sensors
+    # with jitter (each lane splits its period at its own physics step) and a delay: in one
+    # batch on 1 and 2 threads, reversed, and in other batch sizes (so in other blocks,
+    # other lanes, other pads), every robot's signals, events and status are the same bit
+    # for bit, and equal the Python engine's. With the IMU and A-Star timed the period is
+    # integrated one physics step at a time (substeps); without, in one or two calls per
+    # block, or step by step when the lanes' splits differ.
+    n = 19
+    rng = np.random.default_rng(7)
+    p = preset("document")
+    params = [p.with_overrides({"M": float(1.0 + 0.2 * rng.random()), "a": float(0.1 + 0.03 * rng.random())})
+              for _ in range(n)]  # fmt: skip
+    x0 = np.zeros((n, 8))
+    x0[:, 4] = np.radians(rng.uniform(-8.0, 8.0, n))
+    x0[5, 4] = math.radians(60.0)  # falls at once
+    cfg = SimConfig(duration=0.6, params=params, x0=x0, jitter=0.002, delay=0.003, seed=5,
+                    robot_ids=np.arange(n), sensors=sensors)  # fmt: skip
+
+    def sub(idx: list[int]) -> SimConfig:
+        return cfg.with_overrides(params=[params[i] for i in idx], x0=x0[idx],
+                                  robot_ids=np.array(idx))  # fmt: skip
+
+    monkeypatch.setenv("GEEROS_THREADS", "1")
+    assert Simulation(cfg).sensors.needs_substeps == (sensors.imu_timing or sensors.astar_phase)
+    one = simulate(cfg, fast=True)
+    assert one.status[5] == "fell" and (one.status == "ok").sum() >= 10
+    monkeypatch.setenv("GEEROS_THREADS", "2")
+    two = simulate(cfg, fast=True)
+    rev = list(range(n))[::-1]
+    reversed_ = simulate(sub(rev), fast=True)
+    parts = [(idx, simulate(sub(idx), fast=True)) for idx in ([5], [18, 2, 9], list(range(3, 12)))]
+    oracle = simulate(cfg, fast=False)
+    for name in one.signals:
+        np.testing.assert_array_equal(two.signals[name], one.signals[name], err_msg=name)
+        np.testing.assert_array_equal(reversed_.signals[name], one.signals[name][:, rev])
+        for idx, res in parts:
+            np.testing.assert_array_equal(res.signals[name], one.signals[name][:, idx])
+        np.testing.assert_array_equal(oracle.signals[name], one.signals[name], err_msg=name)
+    assert one.events == two.events == oracle.events
+    assert one.status.tolist() == two.status.tolist() == oracle.status.tolist()
+    assert reversed_.status.tolist() == one.status[rev].tolist()

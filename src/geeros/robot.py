@@ -204,6 +204,11 @@ FIELD_TYPES: Final[dict[str, tuple[str, str]]] = {
     "out": ("double *", "c_void_p"),
     "iout": ("int64_t *", "c_void_p"),
     "progress": ("void (*{name})(int64_t done, int64_t total)", "progress"),
+    # fixed-size arrays inside the per-robot state (C "double name[16]", ctypes c_double * 16)
+    "x16": ("double {name}[16]", "x16"),
+    "r2": ("double {name}[2]", "r2"),
+    "r3": ("double {name}[3]", "r3"),
+    "sig": ("double {name}[GEEROS_N_SIGNALS]", "sig"),
 }
 
 
@@ -305,6 +310,29 @@ FAST_ARRAYS_FIELDS: Final = (
     ("progress_every", "int", ""),
 )
 
+#: ``geeros_fast_state``: one robot's state between ticks of the compiled loop (what was
+#: ``run_robot``'s locals), shared by the batch driver and the per-tick step driver; the
+#: encoder window is a separate ``(window + 1) x 2`` buffer per robot. The "tick" fields
+#: are the last tick's intermediate values, passed from one phase to the next (sense ->
+#: act -> integrate -> check); ``sig`` holds the tick's signals in FAST_SIGNALS order.
+FAST_STATE_FIELDS: Final = (
+    ("x", "x16", "plant state (nx used)"),
+    ("u", "r2", "voltages applied in the previous period (the latency's), V"),
+    ("w", "r3", "tick: disturbance forces Q_theta_m, Q_theta, Q_psi"),
+    ("sig", "sig", "tick: FAST_SIGNALS"),
+    *_fields("int", "k", "next tick"),
+    *_fields("int", "stage", "payload stages on (parameters p_stage[stage])"),
+    *_fields("int", "running frozen status n_events", "program; 0 ok, 1 fell, 2 diverged"),
+    *_fields("real", "signe_ax theta_est I1 I2", "program: I_v, I_xi or eta_v, eta_xi"),
+    *_fields("real", "e_prev e dt2", "timing: wake-up lateness"),
+    *_fields("int", "have_start have_hist k_hist", "sensors"),
+    *_fields("real", "fa fg ra rg na ng aD aG", "IMU filter, latch, noise; A-Star counts"),
+    *_fields("int", "started fell", "tick: the program's events"),
+    *_fields("int", "sensed", "1: this tick is measured (sense done, act to come)"),
+    *_fields("real", "mt t0 t_ref last_late speed_sq yaw_sq peak fall_time", "metrics"),
+    *_fields("int", "have_t0 run_count sat_count"),
+)
+
 # ---------------------------------------------------------------- generation
 
 ROOT = Path(__file__).resolve().parent
@@ -365,6 +393,8 @@ def render_c_header() -> str:
         *_c_struct("geeros_fast_config", FAST_CONFIG_FIELDS),
         "",
         *_c_struct("geeros_fast_arrays", FAST_ARRAYS_FIELDS),
+        "",
+        *_c_struct("geeros_fast_state", FAST_STATE_FIELDS),
         "",
         "#endif",
         "",

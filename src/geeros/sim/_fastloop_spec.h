@@ -120,4 +120,49 @@ typedef struct {
     int64_t progress_every;
 } geeros_fast_arrays;
 
+typedef struct {
+    double x[16]; /* plant state (nx used) */
+    double u[2]; /* voltages applied in the previous period (the latency's), V */
+    double w[3]; /* tick: disturbance forces Q_theta_m, Q_theta, Q_psi */
+    double sig[GEEROS_N_SIGNALS]; /* tick: FAST_SIGNALS */
+    int64_t k; /* next tick */
+    int64_t stage; /* payload stages on (parameters p_stage[stage]) */
+    int64_t running; /* program; 0 ok, 1 fell, 2 diverged */
+    int64_t frozen;
+    int64_t status;
+    int64_t n_events;
+    double signe_ax; /* program: I_v, I_xi or eta_v, eta_xi */
+    double theta_est;
+    double I1;
+    double I2;
+    double e_prev; /* timing: wake-up lateness */
+    double e;
+    double dt2;
+    int64_t have_start; /* sensors */
+    int64_t have_hist;
+    int64_t k_hist;
+    double fa; /* IMU filter, latch, noise; A-Star counts */
+    double fg;
+    double ra;
+    double rg;
+    double na;
+    double ng;
+    double aD;
+    double aG;
+    int64_t started; /* tick: the program's events */
+    int64_t fell;
+    int64_t sensed; /* 1: this tick is measured (sense done, act to come) */
+    double mt; /* metrics */
+    double t0;
+    double t_ref;
+    double last_late;
+    double speed_sq;
+    double yaw_sq;
+    double peak;
+    double fall_time;
+    int64_t have_t0;
+    int64_t run_count;
+    int64_t sat_count;
+} geeros_fast_state;
+
 #endif

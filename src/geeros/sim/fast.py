@@ -98,6 +98,8 @@ def _ctypes_fields(fields: tuple[tuple[str, str, str], ...]) -> list[tuple[str, 
     """The ctypes fields of a structure described in :mod:`geeros.robot` (same order)."""
     types = {kind: getattr(ctypes, name, None) for kind, (_, name) in spec.FIELD_TYPES.items()}
     types["progress"] = _PROGRESS
+    types.update(x16=ctypes.c_double * 16, r2=ctypes.c_double * 2, r3=ctypes.c_double * 3,
+                 sig=ctypes.c_double * len(spec.FAST_SIGNALS))  # fmt: skip
     return [(name, types[kind]) for name, kind, _ in fields]
 
 
@@ -111,6 +113,12 @@ class _Arrays(ctypes.Structure):
     """Mirror of ``geeros_fast_arrays`` (pointers to NumPy buffers)."""
 
     _fields_ = _ctypes_fields(spec.FAST_ARRAYS_FIELDS)
+
+
+class _State(ctypes.Structure):
+    """Mirror of ``geeros_fast_state``: one robot between ticks (:class:`Stepper` holds them)."""
+
+    _fields_ = _ctypes_fields(spec.FAST_STATE_FIELDS)
 
 
 @cache
