@@ -306,8 +306,10 @@ def test_compiled_batch_reports_progress_per_block_and_the_same_result():
         assert np.array_equal(with_progress.signals[k], plain.signals[k]), k
 
 
-@pytest.mark.parametrize("sensors", [SensorConfig(), SensorConfig(imu_timing=False, astar_phase=False)],
-                         ids=["substeps", "whole-period"])  # fmt: skip
+WHOLE_PERIOD = SensorConfig(imu_timing=False, astar_phase=False)
+
+
+@pytest.mark.parametrize("sensors", [SensorConfig(), WHOLE_PERIOD], ids=["substeps", "period"])
 def test_lockstep_blocks_do_not_change_a_robot(monkeypatch, sensors):
     # The batch driver runs robots in lockstep blocks of GEEROS_BLOCK = 8 (the last one
     # padded with copies of its last robot). 19 different robots (bodies, tilts, one that
@@ -321,8 +323,9 @@ def test_lockstep_blocks_do_not_change_a_robot(monkeypatch, sensors):
     n = 19
     rng = np.random.default_rng(7)
     p = preset("document")
-    params = [p.with_overrides({"M": float(1.0 + 0.2 * rng.random()), "a": float(0.1 + 0.03 * rng.random())})
-              for _ in range(n)]  # fmt: skip
+    masses, heights = 1.0 + 0.2 * rng.random(n), 0.1 + 0.03 * rng.random(n)
+    params = [p.with_overrides({"M": float(m), "a": float(a)})
+              for m, a in zip(masses, heights, strict=True)]  # fmt: skip
     x0 = np.zeros((n, 8))
     x0[:, 4] = np.radians(rng.uniform(-8.0, 8.0, n))
     x0[5, 4] = math.radians(60.0)  # falls at once
