@@ -291,15 +291,22 @@ def test_profile_samples_equal_the_scalar_call():
     np.testing.assert_array_equal(fast.profile_samples(Profile(), t), np.zeros(200))
 
 
-def test_compiled_batch_reports_progress_per_block_and_the_same_result():
+def test_compiled_batch_reports_progress_per_block_and_the_same_result(monkeypatch):
     # A long batch shows progress: the compiled loop reports the fraction of robots done
     # about every 1 % (every 2 of 250 robots), as each block of GEEROS_BLOCK = 8 robots
-    # finishes (each crosses a multiple of 2): 31 full blocks and the last 2 robots,
-    # increasing to exactly 1; reporting does not change the result.
+    # finishes (each crosses a multiple of 2): on one thread 31 full blocks and the last 2
+    # robots; on two, reports of blocks finishing together merge, still increasing to
+    # exactly 1. Reporting does not change the result.
     cfg = SimConfig(duration=0.5, seed=3)
     seen: list[float] = []
+    monkeypatch.setenv("GEEROS_THREADS", "1")
     with_progress = simulate(cfg, n=250, progress=seen.append, fast=True)
     assert len(seen) == 32 and seen[0] == pytest.approx(8 / 250) and seen[-1] == 1.0
+    assert all(b > a for a, b in itertools.pairwise(seen))
+    monkeypatch.setenv("GEEROS_THREADS", "2")
+    seen = []
+    simulate(cfg, n=250, progress=seen.append, fast=True)
+    assert 16 <= len(seen) <= 32 and seen[-1] == 1.0
     assert all(b > a for a, b in itertools.pairwise(seen))
     plain = simulate(cfg, n=250, fast=True)
     for k in plain.signals:

@@ -756,6 +756,8 @@ typedef struct {
     const geeros_fast_config *c;
     const geeros_fast_arrays *A;
     int64_t next, done, failed;
+    pthread_mutex_t lock; /* progress reports, in increasing order */
+    int64_t reported;
 } batch;
 
 /* Robots r0 .. r0 + nb - 1, whole runs in lockstep, tick by tick. */
@@ -829,8 +831,16 @@ static void *worker(void *arg) {
         run_block(c, b->A, r0, nb, bb, states, hist);
         const int64_t done = __atomic_add_fetch(&b->done, nb, __ATOMIC_SEQ_CST);
         const int64_t every = b->A->progress_every;
-        if (b->A->progress && ((done / every) != ((done - nb) / every) || done == n))
-            b->A->progress(done, n);
+        if (b->A->progress && ((done / every) != ((done - nb) / every) || done == n)) {
+            /* the robots done by now, never fewer than a report already made */
+            pthread_mutex_lock(&b->lock);
+            const int64_t now = __atomic_load_n(&b->done, __ATOMIC_SEQ_CST);
+            if (now > b->reported) {
+                b->reported = now;
+                b->A->progress(now, n);
+            }
+            pthread_mutex_unlock(&b->lock);
+        }
     }
     free(hist), free(bb), free(states);
     return NULL;
@@ -839,7 +849,7 @@ static void *worker(void *arg) {
 /* Runs every robot on c->threads threads (the calling one included). Returns 0, or -1 if
    memory or a thread could not be had (nothing is then guaranteed about the outputs). */
 int64_t geeros_fast_run(const geeros_fast_config *c, const geeros_fast_arrays *A) {
-    batch b = {c, A, 0, 0, 0};
+    batch b = {c, A, 0, 0, 0, PTHREAD_MUTEX_INITIALIZER, 0};
     const int64_t blocks = (c->n + B - 1) / B;
     int64_t extra = (c->threads > 1 ? c->threads : 1) - 1;
     if (extra > blocks - 1) extra = blocks > 1 ? blocks - 1 : 0;

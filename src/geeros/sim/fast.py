@@ -121,22 +121,36 @@ class _State(ctypes.Structure):
     _fields_ = _ctypes_fields(spec.FAST_STATE_FIELDS)
 
 
-@cache
-def _library() -> Any:
-    """The kernels linked with the loop, compiled on first use; ``None`` if impossible."""
+def _load(sources: tuple[Path, ...], stem: str, headers: tuple[Path, ...]) -> Any:
+    """The loop compiled from ``sources`` (fast flags, else portable ones), its entry points
+    typed; ``None`` if it cannot be built."""
     lib = None
     for flags in (FAST_FLAGS, PORTABLE_FLAGS):
         try:
-            lib = ckernels.build((SOURCE,), "geeros-fastloop", HEADERS, flags)
+            lib = ckernels.build(sources, stem, headers, flags)
             break
         except OSError:
             continue
     if lib is None:
         return None
-    fn = lib.geeros_fast_run
-    fn.argtypes = [ctypes.POINTER(_Config), ctypes.POINTER(_Arrays)]
-    fn.restype = ctypes.c_int64
-    return fn
+    cfg, arr = ctypes.POINTER(_Config), ctypes.POINTER(_Arrays)
+    st, buf = ctypes.POINTER(_State), ctypes.c_void_p
+    signatures = {
+        "geeros_fast_run": ([cfg, arr], ctypes.c_int64),
+        "geeros_fast_init": ([cfg, arr, st], None),
+        "geeros_fast_sense": ([cfg, arr, st, buf, buf], None),
+        "geeros_fast_step": ([cfg, arr, st, buf, ctypes.c_int64, buf, buf], ctypes.c_int64),
+    }
+    for name, (argtypes, restype) in signatures.items():
+        fn = getattr(lib, name)
+        fn.argtypes, fn.restype = argtypes, restype
+    return lib
+
+
+@cache
+def _library() -> Any:
+    """The kernels linked with the loop, compiled on first use; ``None`` if impossible."""
+    return _load((SOURCE,), "geeros-fastloop", HEADERS)
 
 
 @dataclass(frozen=True)
@@ -319,27 +333,11 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         If the configuration is not supported (:func:`supports` says why).
     """
     c = sim.config
-    why = supports(c)
-    if not why:
-        raise UnsupportedConfigError(
-            _t("the fast path cannot run this configuration: {reason}", reason=why.reason)
-        )
-    N, nx = sim.n, sim.n_x
+    _check_supported(sim)
+    N = sim.n
     K = sim.n_ticks + 1
     T = c.control_dt
     ts = np.arange(K) * T  # the engine's t = k * T
-    ctrl: Any = sim.program.controller
-    est, sens = sim.program.estimator, sim.sensors
-    if not isinstance(est, ComplementaryFilter):
-        raise UnsupportedConfigError(
-            _t("the fast path cannot run the {name} estimator", name=est.name)
-        )
-    # Gains and multipliers.
-    mult = np.column_stack([ctrl.mult[k] for k in spec.MULTIPLIERS])
-    if isinstance(ctrl, StockController):
-        gains = np.column_stack([ctrl.g[k] for k in spec.GAIN_NAMES])  # _fastloop.c's order
-    else:
-        gains = np.column_stack([ctrl.K_b, ctrl.K_y])
     # Payloads: parameter stages (Payload.apply) and the ticks they start at.
     loads = sorted(c.payloads, key=lambda q: q.t)  # the engine's order
     stages = [sim.p0.copy()]
@@ -348,7 +346,6 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         stages.append(load.apply(stages[-1]))
         k_on.append(_first(load.t <= ts + 1e-12, K))
         k_torque.append(_first(load.t <= ts, K))
-    mass = [np.broadcast_to(np.asarray(q.mass_kg, float), (N,)) for q in loads]
     # Pushes: fraction of each period [t, t + T] covered (Push.overlap, vectorised).
     pushes = list(c.pushes)
     frac = [np.maximum(np.minimum(ts + T, q.t + q.duration_s) - np.maximum(ts, q.t), 0.0)
@@ -363,65 +360,21 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     samples = (K - 1) // every + 1 if kept and columns.size else 0
     slot = np.full(N, -1, dtype=np.int64)
     slot[columns] = np.arange(columns.size)
-    sc = c.sensors
-    acfg = c.actuators
-    v_limit = acfg.v_limit if acfg.limit else None
-    cfg = _Config(
-        n=N, nx=nx, ticks=K, nsub=sim.nsub, variant=0 if c.variant == "rigid" else 1,
-        equations=0 if c.equations == "exact" else 1,
-        i_R=PARAMETER_NAMES.index("R"), i_W=PARAMETER_NAMES.index("W"),
-        i_a=PARAMETER_NAMES.index("a"), i_g=PARAMETER_NAMES.index("g"),
-        n_p=len(PARAMETER_NAMES), T=T, h=c.physics_dt, delay=c.delay, jitter=int(c.jitter > 0),
-        jitter_s=float(c.jitter), seed=int(c.seed),
-        ideal=sc.ideal, enc_quant=sc.encoder_quantisation, speed_window=sc.speed_window,
-        window=sc.window, enc_rel=sc.encoder_relative, accel_contam=sc.accel_contamination,
-        lowpass=sc.lowpass, quant=sc.quantisation, fixed_h_imu=sc.h_imu is not None,
-        accel_round=sc.accel_rounding, substeps=sens.needs_substeps,
-        imu_timed=sens.imu_timed, astar_timed=sens.astar_timed, reg_period=sens.reg_period,
-        alpha_h=sens._alpha_h, accel_range=sc.accel_range_g,
-        h_imu=0.0 if sc.h_imu is None else float(sc.h_imu), cpr=sens._cpr,
-        spd_factor=sens._spd_factor, sd_acc=sens._sd_acc,
-        sd_gyro=sens._sd_gyro, alpha=sens._alpha, lsb_acc=sens._lsb_acc,
-        lsb_gyro=sens._lsb_gyro, start_mode=START_MODES.index(c.start),
-        controller=0 if isinstance(ctrl, StockController) else 1, tau=est.tau,
-        fall_threshold=FALL_THRESHOLD_G, fall_angle=c.fall_angle, R_p=sens._R_p,
-        W_p=sens._W_p, start_gravity=START_GRAVITY, signe_power_on=SIGNE_AX_POWER_ON,
-        limit=acfg.limit,
-        pwm=acfg.pwm, v_limit=acfg.v_limit, v_batt=acfg.v_batt,
-        v_batt_floor=acfg.v_batt_floor, discharge=acfg.discharge,
-        battery_read=0.0 if acfg.battery_read_s is None else acfg.battery_read_s,
-        n_push=len(pushes), n_load=len(loads), threads=threads(),
+    v_limit = c.actuators.v_limit if c.actuators.limit else None
+    cfg = _config(
+        sim, ticks=K, n_push=len(pushes), n_load=len(loads), threads=threads(),
         n_rec_signals=len(kept) if samples else 0, rec_every=every, n_rec_samples=samples,
         n_rec_robots=columns.size if samples else 0,
-        settle_threshold=float(np.radians(SETTLE_DEG)),
         t_disturb=max((item[3].t for item in disturbed), default=-math.inf),
         sat_limit=math.inf if v_limit is None else float(v_limit),
     )  # fmt: skip
     buffers = {
-        "x0": sim.x0,
-        "p_stage": np.stack(stages),
-        "load_k_on": np.array(k_on, dtype=np.int64).reshape(-1),
-        "load_k_torque": np.array(k_torque, dtype=np.int64).reshape(-1),
-        "load_mass": np.array(mass).reshape(len(loads), N),
-        "load_offset": np.array([q.offset_m for q in loads], float),
+        **_robot_buffers(sim),
+        **_load_buffers(loads, stages, k_on, k_torque, N),
+        **_push_buffers(pushes, N),
         "push_frac": np.array(frac).reshape(len(pushes), K),
-        "push_sign": np.array([1.0 if q.direction == "forward" else -1.0 for q in pushes]),
-        "push_force": np.array(
-            [np.broadcast_to(np.asarray(q.force_N, float), (N,)) for q in pushes]
-        ).reshape(len(pushes), N),
-        "push_height": np.array(
-            [math.nan if q.height_m is None else q.height_m for q in pushes], float
-        ),
-        "push_lateral": np.array([q.lateral_offset_m for q in pushes], float),
-        "robot_ids": sim.noise.ids,
-        "bias": sens._bias,
-        "offset": sens._offset,
-        "reg_phase": sens.reg_phase,
-        "astar_sub": sens.astar_substep,
         "vxref": profile_samples(c.speed, ts),
         "xiref": profile_samples(c.yaw_rate, ts),
-        "gains": gains,
-        "mult": mult,
         "rec_signal": np.array([names.index(k) for k in kept], dtype=np.int64),
         "rec_slot": slot if samples else np.full(N, -1, dtype=np.int64),
         "signals": np.empty((len(kept) if samples else 0, samples, columns.size)),
@@ -434,7 +387,7 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     status = np.zeros(N, dtype=np.int64)
     counts = np.zeros(N, dtype=np.int64)
     capacity = _initial_capacity(N)
-    fn = _library()
+    fn = _library().geeros_fast_run
     report = _PROGRESS(lambda done, total: progress(done / total)) if progress else _PROGRESS()
     while True:
         events = np.zeros((N, capacity, 2), dtype=np.int64)
@@ -464,6 +417,108 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         streamed=streamed_metrics(buffers["metrics"], status_names, T),
         columns=None if record.robots is None else columns,
     )
+
+
+def _check_supported(sim: Any) -> None:
+    """Refuses a simulation :func:`supports` does not accept (or not the complementary filter)."""
+    why = supports(sim.config)
+    if not why:
+        raise UnsupportedConfigError(
+            _t("the fast path cannot run this configuration: {reason}", reason=why.reason)
+        )
+    est = sim.program.estimator
+    if not isinstance(est, ComplementaryFilter):
+        raise UnsupportedConfigError(
+            _t("the fast path cannot run the {name} estimator", name=est.name)
+        )
+
+
+def gains_of(controller: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The controller's gains ``(N, 6)`` in ``_fastloop.c``'s order and multipliers ``(N, 4)``.
+
+    Parameters
+    ----------
+    controller : StockController or StateFeedbackController
+        The program's controller (its multipliers as they are now).
+    """
+    mult = np.column_stack([controller.mult[k] for k in spec.MULTIPLIERS])
+    if isinstance(controller, StockController):
+        gains = np.column_stack([controller.g[k] for k in spec.GAIN_NAMES])
+    else:
+        gains = np.column_stack([controller.K_b, controller.K_y])
+    return np.ascontiguousarray(gains, float), np.ascontiguousarray(mult, float)
+
+
+def _config(sim: Any, **fields: Any) -> _Config:
+    """The loop's constants for ``sim`` (its set-up), with ``fields`` of the call."""
+    c = sim.config
+    est, sens = sim.program.estimator, sim.sensors
+    sc, acfg = c.sensors, c.actuators
+    ctrl = sim.program.controller
+    return _Config(
+        n=sim.n, nx=sim.n_x, nsub=sim.nsub, variant=0 if c.variant == "rigid" else 1,
+        equations=0 if c.equations == "exact" else 1,
+        i_R=PARAMETER_NAMES.index("R"), i_W=PARAMETER_NAMES.index("W"),
+        i_a=PARAMETER_NAMES.index("a"), i_g=PARAMETER_NAMES.index("g"),
+        n_p=len(PARAMETER_NAMES), T=c.control_dt, h=c.physics_dt, delay=c.delay,
+        jitter=int(c.jitter > 0), jitter_s=float(c.jitter), seed=int(c.seed),
+        ideal=sc.ideal, enc_quant=sc.encoder_quantisation, speed_window=sc.speed_window,
+        window=sc.window, enc_rel=sc.encoder_relative, accel_contam=sc.accel_contamination,
+        lowpass=sc.lowpass, quant=sc.quantisation, fixed_h_imu=sc.h_imu is not None,
+        accel_round=sc.accel_rounding, substeps=sens.needs_substeps,
+        imu_timed=sens.imu_timed, astar_timed=sens.astar_timed, reg_period=sens.reg_period,
+        alpha_h=sens._alpha_h, accel_range=sc.accel_range_g,
+        h_imu=0.0 if sc.h_imu is None else float(sc.h_imu), cpr=sens._cpr,
+        spd_factor=sens._spd_factor, sd_acc=sens._sd_acc,
+        sd_gyro=sens._sd_gyro, alpha=sens._alpha, lsb_acc=sens._lsb_acc,
+        lsb_gyro=sens._lsb_gyro, start_mode=START_MODES.index(c.start),
+        controller=0 if isinstance(ctrl, StockController) else 1, tau=est.tau,
+        fall_threshold=FALL_THRESHOLD_G, fall_angle=c.fall_angle, R_p=sens._R_p,
+        W_p=sens._W_p, start_gravity=START_GRAVITY, signe_power_on=SIGNE_AX_POWER_ON,
+        limit=acfg.limit,
+        pwm=acfg.pwm, v_limit=acfg.v_limit, v_batt=acfg.v_batt,
+        v_batt_floor=acfg.v_batt_floor, discharge=acfg.discharge,
+        battery_read=0.0 if acfg.battery_read_s is None else acfg.battery_read_s,
+        settle_threshold=float(np.radians(SETTLE_DEG)), **fields,
+    )  # fmt: skip
+
+
+def _robot_buffers(sim: Any) -> dict[str, np.ndarray]:
+    """Each robot's constants: initial state, noise stream, sensor constants, gains."""
+    sens = sim.sensors
+    gains, mult = gains_of(sim.program.controller)
+    return {
+        "x0": sim.x0, "robot_ids": sim.noise.ids, "bias": sens._bias, "offset": sens._offset,
+        "reg_phase": sens.reg_phase, "astar_sub": sens.astar_substep, "gains": gains,
+        "mult": mult,
+    }  # fmt: skip
+
+
+def _load_buffers(loads: list[Payload], stages: list[np.ndarray], k_on: list[int],
+                  k_torque: list[int], n: int) -> dict[str, np.ndarray]:  # fmt: skip
+    """The payloads' buffers: parameter stages, first ticks on and of torque, masses, offsets."""
+    mass = [np.broadcast_to(np.asarray(q.mass_kg, float), (n,)) for q in loads]
+    return {
+        "p_stage": np.stack(stages),
+        "load_k_on": np.array(k_on, dtype=np.int64).reshape(-1),
+        "load_k_torque": np.array(k_torque, dtype=np.int64).reshape(-1),
+        "load_mass": np.array(mass).reshape(len(loads), n),
+        "load_offset": np.array([q.offset_m for q in loads], float),
+    }
+
+
+def _push_buffers(pushes: list[Push], n: int) -> dict[str, np.ndarray]:
+    """The pushes' buffers but their fractions of each period: sign, force, height, offset."""
+    return {
+        "push_sign": np.array([1.0 if q.direction == "forward" else -1.0 for q in pushes]),
+        "push_force": np.array(
+            [np.broadcast_to(np.asarray(q.force_N, float), (n,)) for q in pushes]
+        ).reshape(len(pushes), n),
+        "push_height": np.array(
+            [math.nan if q.height_m is None else q.height_m for q in pushes], float
+        ),
+        "push_lateral": np.array([q.lateral_offset_m for q in pushes], float),
+    }
 
 
 #: Buffers passed as C ``int64_t`` / ``uint64_t`` arrays (the rest are doubles).
