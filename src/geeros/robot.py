@@ -250,6 +250,7 @@ FAST_CONFIG_FIELDS: Final = (
     *_fields("real", "settle_threshold", "metrics: |theta| for settling, rad"),
     *_fields("real", "t_disturb", "last push or payload event, s (-inf: none)"),
     *_fields("real", "sat_limit", "command limit for the saturation time, V (inf: none)"),
+    *_fields("int", "received_refs", "1: set-points received, a robot starting uses 0 then"),
 )
 
 #: Signals the compiled loop can record after the states, in its order (the engine's).
@@ -329,6 +330,7 @@ FAST_STATE_FIELDS: Final = (
     *_fields("real", "fa fg ra rg na ng aD aG", "IMU filter, latch, noise; A-Star counts"),
     *_fields("int", "started fell", "tick: the program's events"),
     *_fields("int", "sensed", "1: this tick is measured (sense done, act to come)"),
+    *_fields("real", "law_vxref law_xiref", "tick: the set-points the law uses"),
     *_fields("real", "mt t0 t_ref last_late speed_sq yaw_sq peak fall_time", "metrics"),
     *_fields("int", "have_t0 run_count sat_count"),
 )

@@ -352,6 +352,11 @@ static void phase_sense(const geeros_fast_config *c, const geeros_fast_arrays *A
     sig[SIG_THETA_EST] = S->theta_est, sig[SIG_DT2] = dt2;
     sig[SIG_VXREF] = A->vxref[kin], sig[SIG_XIREF] = A->xiref[kin];
     sig[SIG_RUNNING] = en;
+    /* Geeros.py zeroes the received set-points (x1, x2) at each start: this tick's law
+       uses 0 (the signals keep what was received) */
+    const int zero = c->received_refs && S->started;
+    S->law_vxref = zero ? 0.0 : sig[SIG_VXREF];
+    S->law_xiref = zero ? 0.0 : sig[SIG_XIREF];
     S->sensed = 1;
 }
 
@@ -367,7 +372,7 @@ static void phase_act(const geeros_fast_config *c, const geeros_fast_arrays *A, 
     const double vx_en = sig[SIG_VX_MEAS], xi_en = sig[SIG_XI_MEAS];
     const double om_en = sig[SIG_GYRO] * en, theta_est = S->theta_est;
     const double vxref = sig[SIG_VXREF], xiref = sig[SIG_XIREF];
-    const double vxref_en = vxref * en, xiref_en = xiref * en;
+    const double vxref_en = S->law_vxref * en, xiref_en = S->law_xiref * en;
     double V0, V1;
     if (V_ext != NULL) {
         /* the law is not called this period: these are the commands, running or not */

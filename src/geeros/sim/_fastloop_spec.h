@@ -85,6 +85,7 @@ typedef struct {
     double settle_threshold; /* metrics: |theta| for settling, rad */
     double t_disturb; /* last push or payload event, s (-inf: none) */
     double sat_limit; /* command limit for the saturation time, V (inf: none) */
+    int64_t received_refs; /* 1: set-points received, a robot starting uses 0 then */
 } geeros_fast_config;
 
 typedef struct {
@@ -152,6 +153,8 @@ typedef struct {
     int64_t started; /* tick: the program's events */
     int64_t fell;
     int64_t sensed; /* 1: this tick is measured (sense done, act to come) */
+    double law_vxref; /* tick: the set-points the law uses */
+    double law_xiref;
     double mt; /* metrics */
     double t0;
     double t_ref;

@@ -366,7 +366,7 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         n_rec_signals=len(kept) if samples else 0, rec_every=every, n_rec_samples=samples,
         n_rec_robots=columns.size if samples else 0,
         t_disturb=max((item[3].t for item in disturbed), default=-math.inf),
-        sat_limit=math.inf if v_limit is None else float(v_limit),
+        sat_limit=math.inf if v_limit is None else float(v_limit), received_refs=0,
     )  # fmt: skip
     buffers = {
         **_robot_buffers(sim),
@@ -577,3 +577,230 @@ def _merge_events(events: np.ndarray, counts: np.ndarray,
             keyed.append((k, 2 if code < 3 else 3, int(robot), Event(t, int(robot), name, detail)))
     keyed.sort(key=lambda item: (item[0], item[1], item[2]))
     return sorted((item[3] for item in keyed), key=lambda ev: (ev.t, ev.robot))
+
+
+#: Events a robot can have in one tick (start, fall, then diverged or on the ground).
+_EVENTS_PER_TICK = 3
+
+
+def _first_tick(t: float, T: float, slack: float) -> int:
+    """The first tick ``k >= 0`` with ``t <= k * T + slack`` (the engine's float test)."""
+    k = max(math.floor((t - slack) / T), 0)
+    while k > 0 and t <= (k - 1) * T + slack:
+        k -= 1
+    while not t <= k * T + slack:
+        k += 1
+    return k
+
+
+class Stepper:
+    """The compiled per-tick step driver: robots advanced tick by tick, inputs given per call.
+
+    The twin's and :class:`geeros.sim.engine.Simulation`'s driver (the batch driver,
+    :func:`run`, runs whole runs): it holds each robot's state between ticks in C
+    structures (``geeros_fast_state``, :data:`geeros.robot.FAST_STATE_FIELDS`) seen here as
+    NumPy views, and each call runs the same phase functions as the batch driver
+    (``sim/_fastloop.c``), so it gives the Python step code's numbers bit for bit.
+
+    Parameters
+    ----------
+    sim : geeros.sim.engine.Simulation
+        A simulation at ``t = 0`` whose configuration :func:`supports` accepts (its
+        set-up: parameters, controller, estimator, sensors' constants; this module never
+        imports the engine).
+
+    Attributes
+    ----------
+    state : numpy.ndarray
+        ``(N,)`` structured view of the robots' C states (fields of
+        :data:`geeros.robot.FAST_STATE_FIELDS`; ``x`` holds 16 doubles, ``n_x`` used).
+    gains, mult : numpy.ndarray
+        ``(N, 6)`` gains (``_fastloop.c``'s order) and ``(N, 4)`` multipliers the next calls
+        use; write them to change the program's multipliers.
+    events : list of Event
+        The program's and the period check's events so far, in the engine's order per tick
+        (payload and push events are the caller's: it knows them).
+
+    Raises
+    ------
+    UnsupportedConfigError
+        If the configuration is not supported (:func:`supports` says why).
+    """
+
+    def __init__(self, sim: Any) -> None:
+        _check_supported(sim)
+        c = sim.config
+        self.config = c
+        self.n, self.n_x = sim.n, sim.n_x
+        self.state_names = tuple(sim.state_names)
+        v_limit = c.actuators.v_limit if c.actuators.limit else None
+        self._cfg = _config(
+            sim, ticks=1, n_push=0, n_load=0, threads=1, n_rec_signals=0, rec_every=1,
+            n_rec_samples=0, n_rec_robots=0, t_disturb=-math.inf,
+            sat_limit=math.inf if v_limit is None else float(v_limit), received_refs=0,
+        )  # fmt: skip
+        self._robot = {k: np.ascontiguousarray(v, dtype=_BUFFER_TYPES.get(k, np.float64))
+                       for k, v in _robot_buffers(sim).items()}  # fmt: skip
+        self.gains, self.mult = self._robot["gains"], self._robot["mult"]
+        self._p0 = np.ascontiguousarray(sim.p0, dtype=np.float64)
+        self._states = (_State * self.n)()
+        self.state = np.ctypeslib.as_array(self._states)
+        self.hist = np.zeros((self.n, int(c.sensors.window) + 1, 2))
+        self._lib = _library()
+        self.reset()
+
+    # -- state ----------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to ``t = 0``: initial states, power-on program, the configuration's
+        pushes and payloads only."""
+        c = self.config
+        self.k = 0
+        self.events: list[Event] = []
+        self.pushes: list[Push] = list(c.pushes)
+        self._loads: list[Payload] = []
+        self._stages = [self._p0]
+        self._k_on: list[int] = []
+        self._k_torque: list[int] = []
+        self._build_load_buffers()
+        for load in sorted(c.payloads, key=lambda q: q.t):  # the engine's order
+            self.add_payload(load)
+        self.hist[...] = 0.0
+        arrays = self._arrays(1, np.zeros(1), np.zeros(1), np.zeros((0, 1)), None)
+        self._lib.geeros_fast_init(ctypes.byref(self._cfg), ctypes.byref(arrays), self._states)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The robots' states ``(N, n_x)`` (a view: writing it moves the robots)."""
+        return self.state["x"][:, : self.n_x]
+
+    @property
+    def t(self) -> float:
+        """Time of the next tick, s."""
+        return self.k * self.config.control_dt
+
+    def add_payload(self, load: Payload) -> None:
+        """A payload on every robot from the first tick at or after ``load.t`` (after those
+        already given: the engine puts them on in the order given)."""
+        T = self.config.control_dt
+        self._loads.append(load)
+        self._stages.append(np.ascontiguousarray(load.apply(self._stages[-1])))
+        self._k_on.append(_first_tick(load.t, T, 1e-12))
+        self._k_torque.append(_first_tick(load.t, T, 0.0))
+        self._build_load_buffers()
+
+    def _build_load_buffers(self) -> None:
+        self._load_bufs = {
+            k: np.ascontiguousarray(v, dtype=_BUFFER_TYPES.get(k, np.float64))
+            for k, v in _load_buffers(self._loads, self._stages, self._k_on, self._k_torque,
+                                      self.n).items()
+        }  # fmt: skip
+
+    def push(self, push: Push) -> None:
+        """A push on every robot (from ``push.t`` on, for ``push.duration_s``)."""
+        self.pushes.append(push)
+
+    # -- ticks ------------------------------------------------------------------------------
+    def _series(
+        self, ticks: int, vxref: Any, xiref: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        c, T = self.config, self.config.control_dt
+        ts = (self.k + np.arange(ticks)) * T  # the engine's t = k * T
+        refs = []
+        for given, profile in ((vxref, c.speed), (xiref, c.yaw_rate)):
+            if given is None:
+                refs.append(profile_samples(profile, ts))
+            else:
+                refs.append(np.ascontiguousarray(np.broadcast_to(given, (ticks,)), float))
+        # Pushes over by this call's first tick never act again (the engine drops them).
+        self.pushes = [q for q in self.pushes if q.t + q.duration_s > ts[0]]
+        frac = [np.maximum(np.minimum(ts + T, q.t + q.duration_s) - np.maximum(ts, q.t), 0.0)
+                / ((ts + T) - ts) for q in self.pushes]  # fmt: skip
+        return refs[0], refs[1], np.array(frac).reshape(len(self.pushes), ticks)
+
+    def _arrays(self, ticks: int, vxref: np.ndarray, xiref: np.ndarray, frac: np.ndarray,
+                keep: list[Any] | None) -> _Arrays:  # fmt: skip
+        self._cfg.ticks = ticks
+        self._cfg.n_push = len(self.pushes)
+        self._cfg.n_load = len(self._loads)
+        bufs = {**self._robot, **self._load_bufs, "vxref": vxref, "xiref": xiref,
+                "push_frac": np.ascontiguousarray(frac, float),
+                **{k: np.ascontiguousarray(v, dtype=np.float64)
+                   for k, v in _push_buffers(self.pushes, self.n).items()}}  # fmt: skip
+        capacity = _EVENTS_PER_TICK * ticks
+        self._events_buf = np.zeros((self.n, capacity, 2), dtype=np.int64)
+        if keep is not None:
+            keep.append(bufs)
+        return _Arrays(**{k: v.ctypes.data for k, v in bufs.items()},
+                       events=self._events_buf.ctypes.data, capacity=capacity)  # fmt: skip
+
+    def _signals(self, out: np.ndarray) -> dict[str, np.ndarray]:
+        names = [*self.state_names, *SIGNALS]
+        return {name: out[..., j] for j, name in enumerate(names)}
+
+    def sense(self, vxref: Any = None, xiref: Any = None,
+              received: bool = False) -> dict[str, np.ndarray]:  # fmt: skip
+        """Measures the coming tick (sensors, start rule, estimator, fall test), once.
+
+        Parameters
+        ----------
+        vxref, xiref : float, optional
+            The tick's set-points (m/s, rad/s), default the configuration's profiles.
+        received : bool
+            The set-points were received (commands, not a profile): a robot that starts at
+            this tick uses 0 (Geeros.py zeroes ``x1``, ``x2`` at each start).
+
+        Returns
+        -------
+        dict
+            ``(N,)`` arrays: the states and the signals of :data:`SIGNALS` this phase
+            gives (``thetames``, ``gyro``, ``omega_RD``, ``omega_RG``, ``vx_meas``,
+            ``xi_meas``, ``theta_est``, ``dt2``, ``vxref``, ``xiref``, ``running``; the
+            others are those of the previous tick).
+        """
+        keep: list[Any] = []
+        self._cfg.received_refs = int(received)
+        arrays = self._arrays(1, *self._series(1, vxref, xiref), keep)
+        out = np.empty((self.n, self.n_x + len(SIGNALS)))
+        self._lib.geeros_fast_sense(ctypes.byref(self._cfg), ctypes.byref(arrays), self._states,
+                                    self.hist.ctypes.data, out.ctypes.data)  # fmt: skip
+        return self._signals(out)
+
+    def step(self, ticks: int = 1, vxref: Any = None, xiref: Any = None, u: Any = None,
+             received: bool = False) -> dict[str, np.ndarray]:  # fmt: skip
+        """Advances every robot ``ticks`` control periods.
+
+        Parameters
+        ----------
+        ticks : int
+            Periods to run.
+        vxref, xiref : float or array_like of shape (ticks,), optional
+            The set-points of each tick (m/s; rad/s, > 0 turning left), default the
+            configuration's profiles.
+        u : array_like of shape (ticks, N, 2), optional
+            External voltages ``[V_RD, V_RG]`` of each tick (the program's law bypassed,
+            :meth:`geeros.sim.engine.Simulation.step`); ``None``: the program's law.
+        received : bool
+            The set-points were received (see :meth:`sense`).
+
+        Returns
+        -------
+        dict
+            ``(ticks, N)`` arrays: each tick's states (at its start) and :data:`SIGNALS`.
+        """
+        keep: list[Any] = []
+        self._cfg.received_refs = int(received)
+        arrays = self._arrays(ticks, *self._series(ticks, vxref, xiref), keep)
+        V = None if u is None else np.ascontiguousarray(
+            np.broadcast_to(np.asarray(u, float), (ticks, self.n, 2)))  # fmt: skip
+        out = np.empty((ticks, self.n, self.n_x + len(SIGNALS)))
+        k0 = self.k
+        rc = self._lib.geeros_fast_step(
+            ctypes.byref(self._cfg), ctypes.byref(arrays), self._states, self.hist.ctypes.data,
+            ticks, None if V is None else V.ctypes.data, out.ctypes.data,
+        )  # fmt: skip
+        if rc != 0:
+            raise MemoryError("the compiled engine could not get memory")
+        self.k = k0 + ticks
+        counts = self.state["n_events"].copy()
+        self.events += _merge_events(self._events_buf, counts, [], self.config.control_dt)
+        return self._signals(out)
