@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from geeros.errors import UnsupportedConfigError
+from geeros.errors import GeerosInputError, UnsupportedConfigError
 from geeros.sim import fast
 from geeros.sim.disturbances import Payload, Push
 from geeros.sim.engine import SimConfig, Simulation
@@ -55,7 +55,7 @@ def test_stepper_equals_the_python_step_code_tick_by_tick(name):
     st = fast.Stepper(Simulation(cfg))
     commands: CommandTimeout | None = None
     T = cfg.control_dt
-    for k in range(560):
+    for k in range(600):
         t = sim.t
         assert st.t == t
         if k == 30:  # a push from now on, on both
@@ -81,6 +81,23 @@ def test_stepper_equals_the_python_step_code_tick_by_tick(name):
         if k == 420:  # a shove that throws the robots to the ground
             sim.push(40.0, 0.15)
             st.push(Push(t, 40.0, 0.15, None, "forward", 0.0))
+        if k == 470:  # all lie on the ground; a new command before they are lifted
+            assert sim.frozen.all() and st.fallen.all() and not st.running.any()
+            assert sim.fallen.tolist() == st.fallen.tolist()
+            sim.set_references(0.1, 0.3)
+            commands.command(t, 0.1, 0.3)
+            refs = commands.references(t)
+        if k == 480:  # lifted: upright at rest where they lie, started at the next tick
+            sim.start()
+            assert st.start().all()
+            np.testing.assert_array_equal(st.x, sim.x)
+        if k == 530:  # robot 0 put down by hand, tilted, its program restarted
+            pose = np.zeros(sim.n_x)
+            pose[4] = math.radians(-3.0)
+            mask = np.arange(cfg.n) == 0
+            sim.place(mask, pose)
+            st.place(mask, pose)
+            np.testing.assert_array_equal(st.x, sim.x)
         ref = sim.step(u)
         out = st.step(1, *refs, u=None if u is None else u[None], received=received)
         assert_tick(ref, {n: v[0] for n, v in out.items()}, k)
@@ -90,10 +107,13 @@ def test_stepper_equals_the_python_step_code_tick_by_tick(name):
         assert st.state["frozen"].astype(bool).tolist() == sim.frozen.tolist()
         assert [("ok", "fell", "diverged")[s] for s in st.state["status"]] == sim.status.tolist()
         assert st.events == program_events(sim), k
-    names = {e.name for e in st.events}
-    assert {"start", "fall"} <= names
-    assert sim.frozen.all()  # every robot lies on the ground at the end
+        assert st.running.tolist() == sim.running.tolist()
+        assert st.fallen.tolist() == sim.fallen.tolist()
+    assert [e.t for e in st.events if e.name == "start"].count(480 * T) == cfg.n
+    assert not sim.frozen.any() and sim.running.all()  # balancing again after the lift
     assert T == 0.01
+    with pytest.raises(GeerosInputError, match="already running"):
+        st.start()
 
 
 def test_several_ticks_per_call_equal_single_ticks():

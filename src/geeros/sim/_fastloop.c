@@ -184,6 +184,44 @@ static const double *stage_params(const geeros_fast_config *c, const geeros_fast
     return A->p_stage + (S->stage * c->n + r) * c->n_p;
 }
 
+/* Sensors.static_thetames: what the program reads of the body held still at x. */
+static double static_thetames(const geeros_fast_config *c, const geeros_fast_arrays *A,
+                              int64_t r, const double *x, double grav) {
+    if (c->ideal) return x[4];
+    double g0 = x[6] + A->bias[r];
+    double acc = static_acc(c, x[4], grav, A->offset[r]);
+    registers(c, &acc, &g0);
+    return acc;
+}
+
+/* Sensors.hold_still: robot r was put in its pose S->x and held still a moment; filters
+   and registers settle on the static reading, the encoder window and the A-Star's sample
+   on the counts of the pose (nothing for ideal sensors or before the first sample). */
+static void hold_still(const geeros_fast_config *c, const geeros_fast_arrays *A, int64_t r,
+                       geeros_fast_state *S, double *hist) {
+    if (c->ideal || !S->have_start) return;
+    const double *p = stage_params(c, A, r, S), *x = S->x;
+    const double acc0 = static_acc(c, x[4], p[c->i_g], A->offset[r]), gyro0 = x[6] + A->bias[r];
+    S->fa = acc0;
+    S->fg = gyro0;
+    if (c->imu_timed) {
+        S->ra = acc0;
+        S->rg = gyro0;
+    }
+    S->na = S->ng = 0.0;
+    double cD, cG;
+    counts(c, x, p[c->i_R], p[c->i_W], &cD, &cG);
+    if (c->astar_timed) {
+        S->aD = cD;
+        S->aG = cG;
+    }
+    if (c->speed_window && S->have_hist)
+        for (int64_t i = 0; i < c->window + 1; ++i) {
+            hist[2 * i] = cD;
+            hist[2 * i + 1] = cG;
+        }
+}
+
 /* The program's first half at tick S->k (Simulation._sense_tick). */
 static void phase_sense(const geeros_fast_config *c, const geeros_fast_arrays *A, int64_t r,
                         geeros_fast_state *S, double *hist, int64_t kin) {
@@ -268,16 +306,7 @@ static void phase_sense(const geeros_fast_config *c, const geeros_fast_arrays *A
     const double vx = c->ideal ? (spd_D + spd_G) * (R / 2.0) : (spd_D + spd_G) * (c->R_p / 2.0);
     const double xi = c->ideal ? (spd_D - spd_G) * (R / Wd) : (spd_D - spd_G) * (c->R_p / c->W_p);
     const double off = A->offset[r];
-    double theta_static = 0.0;
-    if (k == 0) { /* Sensors.static_thetames: the pose held still, read */
-        if (c->ideal) {
-            theta_static = x[4];
-        } else {
-            double g0 = x[6] + A->bias[r];
-            theta_static = static_acc(c, x[4], grav, off);
-            registers(c, &theta_static, &g0);
-        }
-    }
+    const double theta_static = (k == 0) ? static_thetames(c, A, r, x, grav) : 0.0;
     if (c->ideal) {
         acc = x[4];
         gyro = x[6];
@@ -320,19 +349,21 @@ static void phase_sense(const geeros_fast_config *c, const geeros_fast_arrays *A
        start="immediate"; "command" never starts here) */
     const int64_t was_running = S->running;
     const int64_t level = (thetames * c->start_gravity) * S->signe_ax < 0.0;
-    int64_t want;
+    int64_t want; /* pending: the twin's lift (Simulation.start) */
     if (c->start_mode == 2)
-        want = 0;
+        want = S->pending;
     else if (c->start_mode == 0 && k == 0)
         want = 1;
     else
-        want = level;
+        want = S->pending || level;
     S->started = want && !was_running;
+    S->pending = 0;
     if (S->started) {
         S->I1 = 0.0;
         S->I2 = 0.0;
         S->theta_est = (c->start_mode == 0 && k == 0) ? theta_static : 0.0;
         S->running = 1;
+        S->fallen = 0;
     }
     /* Complementary filter:
        (tau * dt2 * gyro + dt2 * thetames + tau * thetaest) / (dt2 + tau) */
@@ -341,8 +372,9 @@ static void phase_sense(const geeros_fast_config *c, const geeros_fast_arrays *A
     if (!(was_running || S->started)) S->theta_est = 0.0; /* waiting: thetaest = 0 */
     /* Fall: abs(thetames) >= 1 g, signe_ax from the sign of thetames */
     S->fell = S->running && fabs(thetames) >= c->fall_threshold;
-    if (S->fell) {
+    if (S->fell) { /* ControlProgram.fall */
         S->running = 0;
+        S->fallen = 1;
         S->signe_ax = (thetames > 0) ? 1.0 : -1.0;
     }
     /* en multiplies the program's measurements and set-points */
@@ -498,6 +530,8 @@ static void phase_check(const geeros_fast_config *c, const geeros_fast_arrays *A
                 for (int64_t i = 5; i < nx; ++i) x[i] = 0.0;
                 if (S->running) { /* the fall test runs only while balancing */
                     S->running = 0;
+                    S->fallen = 1;
+                    S->pending = 0;
                     S->signe_ax = (x[4] > 0) ? 1.0 : -1.0;
                 }
                 /* Sensors.impact: the shock saturates the accelerometer */
@@ -937,4 +971,45 @@ int64_t geeros_fast_step(const geeros_fast_config *c, const geeros_fast_arrays *
     }
     free(bb);
     return 0;
+}
+
+/* The twin's lift (Simulation.start) of the robots of mask that are stopped: each starts at
+   its next tick; one lying on the ground is put back upright at rest where it lies, held
+   still a moment. (The caller refuses a start when none is stopped.) */
+void geeros_fast_start(const geeros_fast_config *c, const geeros_fast_arrays *A,
+                       geeros_fast_state *S, double *hist, const int64_t *mask) {
+    const int64_t W1 = c->window + 1;
+    for (int64_t r = 0; r < c->n; ++r) {
+        geeros_fast_state *St = S + r;
+        if (!mask[r] || St->running) continue;
+        St->pending = 1;
+        if (St->frozen && St->status == ST_FELL) {
+            St->x[4] = 0.0;
+            for (int64_t i = 5; i < c->nx; ++i) St->x[i] = 0.0; /* v_m, omega, xi, currents */
+            St->frozen = 0;
+            hold_still(c, A, r, St, hist + r * 2 * W1);
+        }
+    }
+}
+
+/* Robots of mask put down by hand in states x (n, nx) (Simulation.place): held still there,
+   status ok, restarted at once with the estimate the program reads of the pose. */
+void geeros_fast_place(const geeros_fast_config *c, const geeros_fast_arrays *A,
+                       geeros_fast_state *S, double *hist, const int64_t *mask, const double *x) {
+    const int64_t W1 = c->window + 1, nx = c->nx;
+    for (int64_t r = 0; r < c->n; ++r) {
+        geeros_fast_state *St = S + r;
+        if (!mask[r]) continue;
+        memcpy(St->x, x + r * nx, (size_t)nx * sizeof(double));
+        St->u[0] = St->u[1] = 0.0;
+        St->frozen = 0;
+        St->status = ST_OK;
+        hold_still(c, A, r, St, hist + r * 2 * W1);
+        /* ControlProgram.restart */
+        St->pending = 0;
+        St->I1 = St->I2 = 0.0;
+        St->theta_est = static_thetames(c, A, r, St->x, stage_params(c, A, r, St)[c->i_g]);
+        St->running = 1;
+        St->fallen = 0;
+    }
 }

@@ -132,6 +132,8 @@ typedef struct {
     int64_t frozen;
     int64_t status;
     int64_t n_events;
+    int64_t pending; /* program: a start asked (lift), stopped by a fall */
+    int64_t fallen;
     double signe_ax; /* program: I_v, I_xi or eta_v, eta_xi */
     double theta_est;
     double I1;

@@ -52,7 +52,7 @@ from geeros.control.program import (
     START_GRAVITY,
     START_MODES,
 )
-from geeros.errors import UnsupportedConfigError
+from geeros.errors import GeerosInputError, UnsupportedConfigError
 from geeros.i18n import _t
 from geeros.model import ckernels
 from geeros.params import PARAMETER_NAMES
@@ -140,6 +140,8 @@ def _load(sources: tuple[Path, ...], stem: str, headers: tuple[Path, ...]) -> An
         "geeros_fast_init": ([cfg, arr, st], None),
         "geeros_fast_sense": ([cfg, arr, st, buf, buf], None),
         "geeros_fast_step": ([cfg, arr, st, buf, ctypes.c_int64, buf, buf], ctypes.c_int64),
+        "geeros_fast_start": ([cfg, arr, st, buf, buf], None),
+        "geeros_fast_place": ([cfg, arr, st, buf, buf, buf], None),
     }
     for name, (argtypes, restype) in signatures.items():
         fn = getattr(lib, name)
@@ -694,6 +696,65 @@ class Stepper:
             for k, v in _load_buffers(self._loads, self._stages, self._k_on, self._k_torque,
                                       self.n).items()
         }  # fmt: skip
+
+    @property
+    def running(self) -> np.ndarray:
+        """Whether each robot's control is on, ``(N,)`` bool."""
+        return self.state["running"].astype(bool)
+
+    @property
+    def fallen(self) -> np.ndarray:
+        """Whether each robot has fallen (the program's stop or on the ground), ``(N,)``."""
+        return self.state["fallen"].astype(bool) | (self.state["status"] == 1)
+
+    def _now(self) -> _Arrays:
+        """The call's arrays for one tick at :attr:`t` (parameters, sensors' constants)."""
+        return self._arrays(1, *self._series(1, 0.0, 0.0), self._keep)
+
+    def start(self) -> np.ndarray:
+        """The twin's lift of the stopped robots (:meth:`Simulation.start
+        <geeros.sim.engine.Simulation.start>`): each starts at its next tick, one lying on
+        the ground put back upright at rest where it lies. Returns the robots that start.
+
+        Raises
+        ------
+        GeerosInputError
+            When every robot is already running.
+        """
+        stopped = ~self.running
+        if not stopped.any():
+            raise GeerosInputError(
+                _t(
+                    "start refused: control is already running (the program starts only while "
+                    "stopped: after power-on or a fall)"
+                )
+            )
+        self._keep: list[Any] = []
+        mask = np.ascontiguousarray(stopped, dtype=np.int64)
+        arrays = self._now()
+        self._lib.geeros_fast_start(
+            ctypes.byref(self._cfg), ctypes.byref(arrays), self._states, self.hist.ctypes.data,
+            mask.ctypes.data,
+        )  # fmt: skip
+        return stopped
+
+    def place(self, mask: Any, x: Any) -> None:
+        """Robots put down by hand in new states, restarted at once (:meth:`Simulation.place
+        <geeros.sim.engine.Simulation.place>`, whose checks the caller makes).
+
+        Parameters
+        ----------
+        mask : array_like of bool, shape (N,)
+            Which robots.
+        x : array_like, shape (n_x,) or (N, n_x)
+            Their new states (rows outside ``mask`` are not used).
+        """
+        m = np.ascontiguousarray(np.asarray(mask, dtype=bool), dtype=np.int64)
+        xs = np.ascontiguousarray(np.broadcast_to(np.asarray(x, float), (self.n, self.n_x)))
+        self._keep = []
+        self._lib.geeros_fast_place(ctypes.byref(self._cfg), ctypes.byref(self._now()),
+                                    self._states, self.hist.ctypes.data, m.ctypes.data,
+                                    xs.ctypes.data)  # fmt: skip
 
     def push(self, push: Push) -> None:
         """A push on every robot (from ``push.t`` on, for ``push.duration_s``)."""
