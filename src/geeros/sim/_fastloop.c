@@ -585,6 +585,7 @@ typedef struct {
     double imu[5 * B], g[B], height[B];
     const double *p[B]; /* each lane's parameters (p_stage row) */
     int64_t split[B];
+    int nb; /* lanes holding robots (the others are pads) */
 #ifdef GEEROS_HAVE_RK4_BLOCK
     double coef[BLOCK_NCOEF * B];
     int64_t coef_robot[B], coef_stage[B]; /* coef's lane j holds this robot's stage */
@@ -613,10 +614,11 @@ static void block_rk4(const geeros_fast_config *c, block_buf *bb, int64_t nsteps
 #ifdef GEEROS_HAVE_RK4_BLOCK
     RK4_B[2 * c->equations + c->variant](nsteps, c->h, bb->x, us, bb->w, bb->coef);
 #else
-    /* Fallback without the block kernels: the scalar RK4 lane by lane, the same numbers. */
+    /* Fallback without the block kernels: the scalar RK4 lane by lane, the same numbers
+       (pads skipped: nothing is gained by computing them here). */
     const loop_rk4_fn rk4 = RK4[2 * c->equations + c->variant];
     const int64_t nx = c->nx;
-    for (int j = 0; j < B; ++j) {
+    for (int j = 0; j < bb->nb; ++j) {
         double xl[16], ul[2], wl[3];
         lane_get(bb->x, j, xl, nx);
         lane_get(us, j, ul, 2);
@@ -636,7 +638,7 @@ static void block_imu(const geeros_fast_config *c, block_buf *bb, const double *
 #else
     const loop_rhs_fn rhs = RHS[2 * c->equations + c->variant];
     const int64_t nx = c->nx;
-    for (int j = 0; j < B; ++j) {
+    for (int j = 0; j < bb->nb; ++j) {
         double xl[16], ul[2], wl[3], dxl[16], out[5];
         lane_get(bb->x, j, xl, nx);
         lane_get(us, j, ul, 2);
@@ -708,6 +710,7 @@ static void lane_copy(const geeros_fast_config *c, block_buf *bb, int j, int fro
 static void block_integrate(const geeros_fast_config *c, const geeros_fast_arrays *A,
                             block_buf *bb, int nb, const int64_t *rs, geeros_fast_state **S) {
     const int64_t nx = c->nx, nsub = c->nsub;
+    bb->nb = nb;
     for (int j = 0; j < nb; ++j) lane_load(c, A, bb, j, rs[j], S[j]);
     for (int j = nb; j < B; ++j) lane_copy(c, bb, j, nb - 1);
     int uniform = 1; /* every lane splits the period at the same physics step */

@@ -657,6 +657,10 @@ class Stepper:
         pushes and payloads only."""
         c = self.config
         self.k = 0
+        self._ticks = 0
+        self._push_key: tuple[int, ...] | None = None
+        self._frac = np.zeros((0, 0))
+        self._arr: _Arrays | None = None
         self.events: list[Event] = []
         self.pushes: list[Push] = list(c.pushes)
         self._loads: list[Payload] = []
@@ -667,8 +671,8 @@ class Stepper:
         for load in sorted(c.payloads, key=lambda q: q.t):  # the engine's order
             self.add_payload(load)
         self.hist[...] = 0.0
-        arrays = self._arrays(1, np.zeros(1), np.zeros(1), np.zeros((0, 1)), None)
-        self._lib.geeros_fast_init(ctypes.byref(self._cfg), ctypes.byref(arrays), self._states)
+        self._lib.geeros_fast_init(ctypes.byref(self._cfg), ctypes.byref(self._now()),
+                                   self._states)  # fmt: skip
 
     @property
     def x(self) -> np.ndarray:
@@ -691,6 +695,7 @@ class Stepper:
         self._build_load_buffers()
 
     def _build_load_buffers(self) -> None:
+        self._arr = None
         self._load_bufs = {
             k: np.ascontiguousarray(v, dtype=_BUFFER_TYPES.get(k, np.float64))
             for k, v in _load_buffers(self._loads, self._stages, self._k_on, self._k_torque,
@@ -709,7 +714,7 @@ class Stepper:
 
     def _now(self) -> _Arrays:
         """The call's arrays for one tick at :attr:`t` (parameters, sensors' constants)."""
-        return self._arrays(1, *self._series(1, 0.0, 0.0), self._keep)
+        return self._arrays(1, 0.0, 0.0)
 
     def start(self) -> np.ndarray:
         """The twin's lift of the stopped robots (:meth:`Simulation.start
@@ -729,7 +734,6 @@ class Stepper:
                     "stopped: after power-on or a fall)"
                 )
             )
-        self._keep: list[Any] = []
         mask = np.ascontiguousarray(stopped, dtype=np.int64)
         arrays = self._now()
         self._lib.geeros_fast_start(
@@ -751,7 +755,6 @@ class Stepper:
         """
         m = np.ascontiguousarray(np.asarray(mask, dtype=bool), dtype=np.int64)
         xs = np.ascontiguousarray(np.broadcast_to(np.asarray(x, float), (self.n, self.n_x)))
-        self._keep = []
         self._lib.geeros_fast_place(ctypes.byref(self._cfg), ctypes.byref(self._now()),
                                     self._states, self.hist.ctypes.data, m.ctypes.data,
                                     xs.ctypes.data)  # fmt: skip
@@ -761,38 +764,50 @@ class Stepper:
         self.pushes.append(push)
 
     # -- ticks ------------------------------------------------------------------------------
-    def _series(
-        self, ticks: int, vxref: Any, xiref: Any
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _series(self, ticks: int, vxref: Any, xiref: Any) -> None:
+        """This call's set-points and push fractions into the series buffers."""
         c, T = self.config, self.config.control_dt
+        if self._ticks != ticks:  # new series buffers (and event room) for this length
+            self._ticks = ticks
+            self._vx, self._xi = np.empty(ticks), np.empty(ticks)
+            self._events_buf = np.zeros((self.n, _EVENTS_PER_TICK * ticks, 2), dtype=np.int64)
+            self._arr = None
         ts = (self.k + np.arange(ticks)) * T  # the engine's t = k * T
-        refs = []
-        for given, profile in ((vxref, c.speed), (xiref, c.yaw_rate)):
-            if given is None:
-                refs.append(profile_samples(profile, ts))
+        for buf, given, profile in ((self._vx, vxref, c.speed), (self._xi, xiref, c.yaw_rate)):
+            if given is not None:
+                buf[:] = given
+            elif ticks == 1:  # the scalar call: the same floats as profile_samples
+                buf[0] = profile(self.t)
             else:
-                refs.append(np.ascontiguousarray(np.broadcast_to(given, (ticks,)), float))
+                buf[:] = profile_samples(profile, ts)
         # Pushes over by this call's first tick never act again (the engine drops them).
-        self.pushes = [q for q in self.pushes if q.t + q.duration_s > ts[0]]
-        frac = [np.maximum(np.minimum(ts + T, q.t + q.duration_s) - np.maximum(ts, q.t), 0.0)
-                / ((ts + T) - ts) for q in self.pushes]  # fmt: skip
-        return refs[0], refs[1], np.array(frac).reshape(len(self.pushes), ticks)
+        if any(q.t + q.duration_s <= ts[0] for q in self.pushes):
+            self.pushes = [q for q in self.pushes if q.t + q.duration_s > ts[0]]
+        key = tuple(map(id, self.pushes))
+        if key != self._push_key or self._frac.shape[1] != ticks:
+            self._push_key = key
+            self._push_bufs = {k: np.ascontiguousarray(v, dtype=np.float64)
+                               for k, v in _push_buffers(self.pushes, self.n).items()}  # fmt: skip
+            self._frac = np.zeros((len(self.pushes), ticks))
+            self._arr = None
+        for j, q in enumerate(self.pushes):
+            self._frac[j] = (np.maximum(np.minimum(ts + T, q.t + q.duration_s)
+                                        - np.maximum(ts, q.t), 0.0) / ((ts + T) - ts))  # fmt: skip
 
-    def _arrays(self, ticks: int, vxref: np.ndarray, xiref: np.ndarray, frac: np.ndarray,
-                keep: list[Any] | None) -> _Arrays:  # fmt: skip
-        self._cfg.ticks = ticks
-        self._cfg.n_push = len(self.pushes)
-        self._cfg.n_load = len(self._loads)
-        bufs = {**self._robot, **self._load_bufs, "vxref": vxref, "xiref": xiref,
-                "push_frac": np.ascontiguousarray(frac, float),
-                **{k: np.ascontiguousarray(v, dtype=np.float64)
-                   for k, v in _push_buffers(self.pushes, self.n).items()}}  # fmt: skip
-        capacity = _EVENTS_PER_TICK * ticks
-        self._events_buf = np.zeros((self.n, capacity, 2), dtype=np.int64)
-        if keep is not None:
-            keep.append(bufs)
-        return _Arrays(**{k: v.ctypes.data for k, v in bufs.items()},
-                       events=self._events_buf.ctypes.data, capacity=capacity)  # fmt: skip
+    def _arrays(self, ticks: int, vxref: Any, xiref: Any) -> _Arrays:
+        """The call's arrays: built again only when a buffer changed."""
+        self._series(ticks, vxref, xiref)
+        if self._arr is None:
+            bufs = {**self._robot, **self._load_bufs, **self._push_bufs, "vxref": self._vx,
+                    "xiref": self._xi, "push_frac": self._frac}  # fmt: skip
+            self._bufs = bufs  # kept alive while the C structure points at them
+            self._arr = _Arrays(**{k: v.ctypes.data for k, v in bufs.items()},
+                                events=self._events_buf.ctypes.data,
+                                capacity=self._events_buf.shape[1])  # fmt: skip
+            self._cfg.ticks = ticks
+            self._cfg.n_push = len(self.pushes)
+            self._cfg.n_load = len(self._loads)
+        return self._arr
 
     def _signals(self, out: np.ndarray) -> dict[str, np.ndarray]:
         names = [*self.state_names, *SIGNALS]
@@ -818,9 +833,8 @@ class Stepper:
             ``xi_meas``, ``theta_est``, ``dt2``, ``vxref``, ``xiref``, ``running``; the
             others are those of the previous tick).
         """
-        keep: list[Any] = []
         self._cfg.received_refs = int(received)
-        arrays = self._arrays(1, *self._series(1, vxref, xiref), keep)
+        arrays = self._arrays(1, vxref, xiref)
         out = np.empty((self.n, self.n_x + len(SIGNALS)))
         self._lib.geeros_fast_sense(ctypes.byref(self._cfg), ctypes.byref(arrays), self._states,
                                     self.hist.ctypes.data, out.ctypes.data)  # fmt: skip
@@ -848,9 +862,8 @@ class Stepper:
         dict
             ``(ticks, N)`` arrays: each tick's states (at its start) and :data:`SIGNALS`.
         """
-        keep: list[Any] = []
         self._cfg.received_refs = int(received)
-        arrays = self._arrays(ticks, *self._series(ticks, vxref, xiref), keep)
+        arrays = self._arrays(ticks, vxref, xiref)
         V = None if u is None else np.ascontiguousarray(
             np.broadcast_to(np.asarray(u, float), (ticks, self.n, 2)))  # fmt: skip
         out = np.empty((ticks, self.n, self.n_x + len(SIGNALS)))
@@ -862,6 +875,8 @@ class Stepper:
         if rc != 0:
             raise MemoryError("the compiled engine could not get memory")
         self.k = k0 + ticks
-        counts = self.state["n_events"].copy()
-        self.events += _merge_events(self._events_buf, counts, [], self.config.control_dt)
+        counts = self.state["n_events"]
+        if counts.any():
+            self.events += _merge_events(self._events_buf, counts.copy(), [],
+                                         self.config.control_dt)  # fmt: skip
         return self._signals(out)
