@@ -14,10 +14,11 @@ Two files are generated from it, never edited by hand (``python -m geeros.robot`
 rewrites them, ``--check`` fails when they are stale; ``tests/test_robot_spec.py`` runs the
 check):
 
-* ``sim/_fastloop_spec.h``: the constants and the two structures the compiled loop
-  (``sim/_fastloop.c``) is called with, fixed-width integers (``int64_t``) on both sides;
-  :mod:`geeros.sim.fast` builds its ctypes mirror from :data:`FAST_CONFIG_FIELDS` and
-  :data:`FAST_ARRAYS_FIELDS`, the same description;
+* ``sim/_fastloop_spec.h``: the constants and the three structures of the compiled loop
+  (``sim/_fastloop.c``): the two it is called with and one robot's state between ticks,
+  fixed-width integers (``int64_t``) on both sides; :mod:`geeros.sim.fast` builds its
+  ctypes mirror from :data:`FAST_CONFIG_FIELDS`, :data:`FAST_ARRAYS_FIELDS` and
+  :data:`FAST_STATE_FIELDS`, the same description;
 * ``web/src/spec.generated.ts``: what the cockpit needs (multiplier names, periods,
   timeout, limits, unit factors, the program's yaw sign).
 

@@ -3,9 +3,13 @@
 Why: :func:`geeros.sim.engine.simulate` in Python spends about 300 us per 10 ms control
 tick in interpreter and NumPy overhead (sensors, program, references, actuators, record),
 for a plant RK4 that is already C; a 10 s run takes ~320 ms, only ~5x faster than
-python-control's ``input_output_response`` of the same loop. ``_fastloop.c`` runs every
-tick of every robot in one call, the robots shared out among worker threads (every core,
-``$GEEROS_THREADS``); ``benchmarks/bench_closed_loop.py`` and ``bench_batch.py`` measure it.
+python-control's ``input_output_response`` of the same loop. ``_fastloop.c`` is one
+closed-loop code (a tick's phases on a per-robot state struct, the period integrated for a
+block of ``GEEROS_BLOCK`` robots side by side) with two drivers: the batch driver
+(:func:`run`: every tick of every robot in one call, blocks of robots shared out among
+worker threads, every core, ``$GEEROS_THREADS``) and the per-tick step driver
+(:class:`Stepper`: the robots' states kept between calls, each tick's inputs given by the
+caller); ``benchmarks/bench_closed_loop.py`` and ``bench_batch.py`` measure them.
 
 What stays in Python, so that there is one source of each thing:
 
@@ -22,7 +26,8 @@ the metrics are reduced in C as the run goes and only the signals of
 :class:`~geeros.sim.result.Record` are written. :func:`supports` fails closed (every field
 of the configuration must be one it knows). ``tests/test_sim_fast.py`` checks the signals,
 events, status and metrics against the Python engine for every shipped scenario, ideal and
-realistic sensors, jitter and delay, and batches of robots with different parameters.
+realistic sensors, jitter and delay, and batches of robots with different parameters;
+``tests/test_sim_stepper.py`` the step driver against the Python step code, tick by tick.
 
 >>> from geeros.sim.engine import SimConfig
 >>> bool(supports(SimConfig())), supports(SimConfig(estimator="kalman")).reason
