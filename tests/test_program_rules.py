@@ -66,8 +66,10 @@ def test_lifted_back_through_vertical_after_a_forward_fall_starts_and_balances()
     # After a fall on its face thetames > 0 gave signe_ax = 1: the program starts as soon as
     # ax < 0, i.e. when the robot is lifted back past vertical (a level, not a sign change
     # between two ticks: the first tick with thetames < 0 starts it).
+    # (The Python step code: the test sets its program's signe_ax, which the compiled
+    # driver keeps in C.)
     sim = Simulation(SimConfig(x0=tilt(0.3, math.degrees(-0.5)), start="lift", sensors=QUIET,
-                               duration=3.0))  # fmt: skip
+                               duration=3.0), compiled=False)  # fmt: skip
     sim.program.signe_ax[:] = 1.0
     recs = [sim.step() for _ in range(300)]
     first = next(k for k, r in enumerate(recs) if r["running"][0])
@@ -187,7 +189,8 @@ def test_start_while_running_is_refused():
 
 @pytest.mark.parametrize(("direction", "side"), [("forward", 1.0), ("back", -1.0)])
 def test_fallen_robot_lies_at_rest_and_reads_gravity(direction, side):
-    sim = Simulation(SimConfig(x0=tilt(0.0), start="lift", duration=5.0, seed=2))
+    # (The Python step code: the test sets its program's signe_ax.)
+    sim = Simulation(SimConfig(x0=tilt(0.0), start="lift", duration=5.0, seed=2), compiled=False)
     sim.program.signe_ax[:] = -side  # started at once, whichever the side
     sim.push(8.0, 0.15, direction=direction)
     recs = [sim.step() for _ in range(400)]

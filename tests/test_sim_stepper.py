@@ -137,3 +137,69 @@ def test_reset_starts_again_from_power_on():
 def test_stepper_refuses_what_the_compiled_engine_does_not_run():
     with pytest.raises(UnsupportedConfigError, match="kalman"):
         fast.Stepper(Simulation(SimConfig(estimator="kalman")))
+
+
+def drive(sim: Simulation, script_ticks: int = 600) -> list[dict]:
+    """The script of :func:`test_stepper_equals_the_python_step_code_tick_by_tick` through
+    the Simulation API only; every tick's record and sensed tick, and the state."""
+    ticks = []
+    n = sim.n
+    for k in range(script_ticks):
+        if k == 30:
+            sim.push(1.5, 0.2)
+        if k == 60:
+            sim.add_payload(0.3, 0.08, 0.01)
+        if k == 80:
+            sim.set_gain_multipliers(Kp2=1.3, Kixi2=0.7)
+        if k == 100:
+            sim.set_references(0.2, -0.4)
+        if k == 420:
+            sim.push(40.0, 0.15)
+        if k == 470:
+            sim.set_references(0.1, 0.3)
+        if k == 480:
+            sim.start()
+        if k == 530:
+            pose = np.zeros(sim.n_x)
+            pose[4] = math.radians(-3.0)
+            sim.place(np.arange(n) == 0, pose)
+        sensed = sim.sense() if k % 7 == 0 else {}
+        u = np.array([[0.4, -0.3], [0.1, 0.2], [0.0, 0.5]])[:n] if 150 <= k < 160 else None
+        rec = sim.step(u)
+        ticks.append({"sensed": sensed, "rec": rec, "x": sim.x.copy(),
+                      "status": sim.status.tolist(), "frozen": sim.frozen.tolist(),
+                      "running": sim.running.tolist(), "fallen": sim.fallen.tolist(),
+                      "events": list(sim.events), "t": sim.t})  # fmt: skip
+    return ticks
+
+
+@pytest.mark.parametrize("name", sorted(CONFIGS))
+def test_simulation_compiled_equals_the_python_step_code(name):
+    # Simulation through the compiled step driver (the default when supported) against
+    # Simulation on the Python step code (compiled=False), side by side through the same
+    # commands: every record, sensed tick, state, status and event list, tolerance 0.
+    cfg = CONFIGS[name]
+    compiled, oracle = Simulation(cfg), Simulation(cfg, compiled=False)
+    assert compiled.compiled and not oracle.compiled
+    got, want = drive(compiled), drive(oracle)
+    for k, (a, b) in enumerate(zip(got, want, strict=True)):
+        for part in ("sensed", "rec"):
+            assert list(a[part]) == list(b[part]), (k, part)
+            for key, value in b[part].items():
+                np.testing.assert_array_equal(a[part][key], value, err_msg=f"{k} {part} {key}")
+        np.testing.assert_array_equal(a["x"], b["x"], err_msg=str(k))
+        for key in ("status", "frozen", "running", "fallen", "events", "t"):
+            assert a[key] == b[key], (k, key)
+    assert {e.name for e in want[-1]["events"]} >= {"start", "fall", "push", "payload"}
+    with pytest.raises(GeerosInputError, match="already running"):
+        compiled.start()
+    compiled.reset()
+    oracle.reset()
+    np.testing.assert_array_equal(compiled.step()["theta"], oracle.step()["theta"])
+
+
+def test_compiled_simulation_is_refused_when_not_supported():
+    assert not Simulation(SimConfig(estimator="kalman")).compiled
+    assert not Simulation(SimConfig(fast=False)).compiled
+    with pytest.raises(UnsupportedConfigError, match="kalman"):
+        Simulation(SimConfig(estimator="kalman"), compiled=True)

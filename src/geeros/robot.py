@@ -326,6 +326,7 @@ FAST_STATE_FIELDS: Final = (
     *_fields("int", "stage", "payload stages on (parameters p_stage[stage])"),
     *_fields("int", "running frozen status n_events", "program; 0 ok, 1 fell, 2 diverged"),
     *_fields("int", "pending fallen", "program: a start asked (lift), stopped by a fall"),
+    *_fields("int", "fallen_tick", "tick: fallen or fell as the tick's signals were taken"),
     *_fields("real", "signe_ax theta_est I1 I2", "program: I_v, I_xi or eta_v, eta_xi"),
     *_fields("real", "e_prev e dt2", "timing: wake-up lateness"),
     *_fields("int", "have_start have_hist k_hist", "sensors"),

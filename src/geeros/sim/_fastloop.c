@@ -500,6 +500,7 @@ static void phase_act(const geeros_fast_config *c, const geeros_fast_arrays *A, 
     }
     sig[SIG_V_RD_CMD] = Vc0, sig[SIG_V_RG_CMD] = Vc1, sig[SIG_V_RD] = ap0, sig[SIG_V_RG] = ap1;
     sig[SIG_PWM_RD] = pwm0, sig[SIG_PWM_RG] = pwm1, sig[SIG_V_BATT] = vb;
+    S->fallen_tick = S->fallen || S->status == ST_FELL; /* Simulation.fallen, before the check */
     S->sensed = 0;
 }
 

@@ -134,6 +134,7 @@ typedef struct {
     int64_t n_events;
     int64_t pending; /* program: a start asked (lift), stopped by a fall */
     int64_t fallen;
+    int64_t fallen_tick; /* tick: fallen or fell as the tick's signals were taken */
     double signe_ax; /* program: I_v, I_xi or eta_v, eta_xi */
     double theta_est;
     double I1;

@@ -66,7 +66,7 @@ from geeros import robot
 from geeros import validation as check
 from geeros.control.estimators import make_estimator
 from geeros.control.program import ControlProgram, ProgramConstants
-from geeros.errors import GeerosInputError
+from geeros.errors import GeerosInputError, UnsupportedConfigError
 from geeros.i18n import _t
 from geeros.model import ckernels
 from geeros.model.numeric import (
@@ -469,6 +469,10 @@ def _timing(c: SimConfig) -> tuple[int, int]:
     return nsub, round(c.duration / c.control_dt)
 
 
+#: Robot status names of the compiled loop's codes (0, 1, 2).
+_STATUS = ("ok", "fell", "diverged")
+
+
 class Simulation:
     """Step-wise closed loop of a batch (the real-time twin drives this one tick at a time).
 
@@ -476,9 +480,20 @@ class Simulation:
     ----------
     config : SimConfig
         The run's configuration.
+    compiled : bool, optional
+        Step through the compiled per-tick driver (:class:`geeros.sim.fast.Stepper`, the
+        same numbers bit for bit, ~15x less time per tick) or the Python step code (the
+        reference implementation, ``False``). Default: compiled when
+        :func:`geeros.sim.fast.supports` the configuration and ``config.fast`` is not
+        ``False``; ``True`` refuses a configuration it does not support.
 
     Notes
     -----
+    The compiled driver keeps the robots' state in C: :attr:`x`, :attr:`status` and
+    :attr:`frozen` are copies updated after each call, and the Python program and
+    sensors objects (``program``, ``sensors``) hold only the set-up (gains,
+    multipliers, constants).
+
     :meth:`step` advances one control period and returns the tick's signals as a dict of
     ``(N,)`` arrays (names of :data:`geeros.sim.result.SIGNAL_UNITS`) plus ``t`` (float,
     s), ``running`` and ``fallen`` (bool arrays). Set-points come from the profiles of the
@@ -486,8 +501,18 @@ class Simulation:
     which fall to zero ``command_timeout`` s after the last one, as on the robot.
     """
 
-    def __init__(self, config: SimConfig) -> None:
+    def __init__(self, config: SimConfig, compiled: bool | None = None) -> None:
         self.config = config
+        if compiled is None:
+            compiled = config.fast is not False and bool(fastloop.supports(config))
+        elif compiled:
+            why = fastloop.supports(config)
+            if not why:
+                raise UnsupportedConfigError(
+                    _t("the fast path cannot run this configuration: {reason}", reason=why.reason)
+                )
+        self.compiled = bool(compiled)
+        self._stepper: Any = None
         self.nsub, self.n_ticks = _timing(config)
         self.n = config.robot_count()
         n = self.n
@@ -568,6 +593,19 @@ class Simulation:
         self._e_prev = np.zeros(n)
         self._commands: CommandTimeout | None = None
         self._sensed: dict[str, Any] | None = None
+        if self.compiled:  # the robots' state in C, from this set-up
+            self._stepper = fastloop.Stepper(self)
+            self._n_events = 0
+
+    def _sync(self) -> None:
+        """The compiled driver's robots into :attr:`x`, :attr:`status`, :attr:`frozen`
+        and :attr:`events`."""
+        st = self._stepper
+        self.x = st.x.copy()
+        self.frozen = st.state["frozen"].astype(bool)
+        self.status = np.array([_STATUS[s] for s in st.state["status"]], dtype=object)
+        self.events += st.events[self._n_events :]
+        self._n_events = len(st.events)
 
     # -- commands (the twin's server uses these) ----------------------------------------
     @property
@@ -578,11 +616,15 @@ class Simulation:
     @property
     def running(self) -> np.ndarray:
         """Whether each robot's control is on, ``(N,)`` bool."""
+        if self._stepper is not None:
+            return self._stepper.running
         return self.program.running.copy()
 
     @property
     def fallen(self) -> np.ndarray:
         """Whether each robot has fallen (program's stop or on the ground), ``(N,)`` bool."""
+        if self._stepper is not None:
+            return self._stepper.fallen
         return self.program.fallen | (self.status == "fell")
 
     def start(self) -> None:
@@ -596,6 +638,10 @@ class Simulation:
             When every robot is already running (Geeros.py starts only from its waiting
             loop; a start while balancing is refused, not kept for later).
         """
+        if self._stepper is not None:
+            self._stepper.start()
+            self._sync()
+            return
         starting = self.program.start()
         lying = starting & self.frozen & (self.status == "fell")
         if lying.any():
@@ -653,8 +699,15 @@ class Simulation:
             raise GeerosInputError(_t("x must be finite"))
         if not m.any():
             return
+        if self._stepper is not None:
+            self._stepper.place(m, xs)
+            self._sync()
+            self.events += [Event(self.t, int(i), "start", "placed by hand")
+                            for i in np.flatnonzero(m)]  # fmt: skip
+            return
         self.x[m] = xs[m]
-        self.u[m] = 0.0
+        # a new array: the last record's V_RD, V_RG are views of the old one
+        self.u = np.where(m[:, None], 0.0, self.u)
         self.frozen[m] = False
         self.status[m] = "ok"
         self.sensors.hold_still(m, self.x)
@@ -701,9 +754,10 @@ class Simulation:
         lateral_offset_m : float
             Lateral offset of the point of application, m (> 0 left); gives a yaw torque.
         """
-        self._pushes.append(
-            Push(self.t, force_N, duration_s, height_m, direction, lateral_offset_m)
-        )
+        push = Push(self.t, force_N, duration_s, height_m, direction, lateral_offset_m)
+        self._pushes.append(push)
+        if self._stepper is not None:
+            self._stepper.push(push)
 
     def _drop_finished_pushes(self, t_end: float) -> None:
         # A push over by the end of this period never acts again: drop it, so that a
@@ -727,7 +781,10 @@ class Simulation:
         offset_m : float
             Its forward offset from the body's axis, m (> 0 forward).
         """
-        self._payloads_pending.append(Payload(self.t, mass_kg, height_m, offset_m))
+        load = Payload(self.t, mass_kg, height_m, offset_m)
+        self._payloads_pending.append(load)
+        if self._stepper is not None:
+            self._stepper.add_payload(load)
 
     def set_gain_multipliers(self, **values: Any) -> None:
         """The program's remote multipliers ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2``.
@@ -738,6 +795,8 @@ class Simulation:
             New values of ``Kp2``, ``Ki2``, ``Kpxi2``, ``Kixi2``.
         """
         self.program.set_gain_multipliers(**values)
+        if self._stepper is not None:
+            self._stepper.mult[...] = fastloop.gains_of(self.program.controller)[1]
 
     # -- one period ----------------------------------------------------------------------
     def _references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -817,6 +876,14 @@ class Simulation:
         0.01
         """
         ctx = self._sensed if self._sensed is not None else self._sense_tick()
+        if self._stepper is not None:
+            tick = ctx["tick"]
+            out_c: dict[str, Any] = {"t": ctx["t"]}
+            for name in (*self.state_names, "thetames", "gyro", "omega_RD", "omega_RG",
+                         "vx_meas", "xi_meas", "theta_est"):  # fmt: skip
+                out_c[name] = tick[name].copy()
+            out_c["running"] = tick["running"].astype(bool)
+            return out_c
         r, m = ctx["reading"], ctx["sensed"].meas
         out: dict[str, Any] = {"t": ctx["t"]}
         for j, name in enumerate(self.state_names):
@@ -846,6 +913,14 @@ class Simulation:
                 self.events += [Event(t, i, "push", f"{push.direction} for {push.duration_s} s")
                                 for i in range(n)]  # fmt: skip
         x = self.x
+        if self._stepper is not None:  # the compiled driver measures the tick
+            self._drop_finished_pushes(t + T)
+            vxref, xiref = self._references(t)
+            received = self._commands is not None
+            tick = self._stepper.sense(float(vxref[0]), float(xiref[0]), received=received)
+            self._sensed = {"t": t, "tick": tick, "vxref": float(vxref[0]),
+                            "xiref": float(xiref[0]), "received": received}  # fmt: skip
+            return self._sensed
         w = disturbance_forces(self._pushes, self._payloads_on, t, t + T, x[:, IX.theta], self.p)
         self._drop_finished_pushes(t + T)
         w_arr = np.zeros((n, 3)) if w is None else w
@@ -917,6 +992,8 @@ class Simulation:
         V_ext = None if u is None else self.external_voltages(u)
         ctx = self._sensed if self._sensed is not None else self._sense_tick()
         self._sensed = None
+        if self._stepper is not None:
+            return self._step_compiled(ctx, V_ext)
         n, t, x, w, e, r = self.n, ctx["t"], ctx["x"], ctx["w"], ctx["e"], ctx["reading"]
         dt2, vxref, xiref, received = ctx["dt2"], ctx["vxref"], ctx["xiref"], ctx["received"]
         out = self.program.control(ctx["sensed"], V_external=V_ext)
@@ -947,6 +1024,21 @@ class Simulation:
                       running=self.program.running.astype(float),
                       fallen=self.fallen.copy())  # fmt: skip
         self._integrate(act.V_applied, w, e)
+        self.k += 1
+        return record
+
+    def _step_compiled(self, ctx: dict[str, Any], V_ext: np.ndarray | None) -> dict[str, Any]:
+        """The rest of the tick :meth:`_sense_tick` measured, through the compiled driver."""
+        st = self._stepper
+        out = st.step(1, ctx["vxref"], ctx["xiref"], u=None if V_ext is None else V_ext[None],
+                      received=ctx["received"])  # fmt: skip
+        if ctx["received"] and self._commands is not None and st.state["started"].any():
+            # Geeros.py zeroes the received set-points (x1, x2) at each start.
+            self._commands.vxref = self._commands.xiref = 0.0
+        record: dict[str, Any] = {"t": ctx["t"]}
+        record.update((name, values[0].copy()) for name, values in out.items())
+        record["fallen"] = st.state["fallen_tick"].astype(bool)
+        self._sync()
         self.k += 1
         return record
 
@@ -1152,10 +1244,11 @@ def simulate(config: SimConfig | Any, n: int | None = None,
     limits.check_run(config, compiled=bool(why))
     if why is not None:
         if why:
-            return fastloop.run(Simulation(config), progress=progress)
+            return fastloop.run(Simulation(config, compiled=False), progress=progress)
         if mode is True:
             raise GeerosInputError(_t("fast=True: {reason}", reason=why.reason))
-    sim = Simulation(config)
+    # the Python step code: the reference (fast=False), or what the compiled loop cannot run
+    sim = Simulation(config, compiled=False)
     K = sim.n_ticks + 1
     first = sim.step()
     names = [k for k in first if k not in ("t", "fallen")]
