@@ -596,6 +596,7 @@ class Simulation:
         if self.compiled:  # the robots' state in C, from this set-up
             self._stepper = fastloop.Stepper(self)
             self._n_events = 0
+            self._codes = None
 
     def _sync(self) -> None:
         """The compiled driver's robots into :attr:`x`, :attr:`status`, :attr:`frozen`
@@ -603,7 +604,10 @@ class Simulation:
         st = self._stepper
         self.x = st.x.copy()
         self.frozen = st.state["frozen"].astype(bool)
-        self.status = np.array([_STATUS[s] for s in st.state["status"]], dtype=object)
+        codes = st.state["status"]
+        if getattr(self, "_codes", None) is None or not np.array_equal(codes, self._codes):
+            self._codes = codes.copy()
+            self.status = np.array([_STATUS[s] for s in codes], dtype=object)
         self.events += st.events[self._n_events :]
         self._n_events = len(st.events)
 
@@ -875,15 +879,20 @@ class Simulation:
         >>> rec = sim.step(u=np.zeros(2)); float(sim.sense()["t"])
         0.01
         """
-        ctx = self._sensed if self._sensed is not None else self._sense_tick()
         if self._stepper is not None:
-            tick = ctx["tick"]
+            if self._sensed is None:
+                ctx = self._sense_tick()
+                ctx["tick"] = self._stepper.sense(ctx["vxref"], ctx["xiref"], ctx["received"])
+                self._sensed = ctx
+            tick = self._sensed["tick"]
+            ctx = self._sensed
             out_c: dict[str, Any] = {"t": ctx["t"]}
             for name in (*self.state_names, "thetames", "gyro", "omega_RD", "omega_RG",
                          "vx_meas", "xi_meas", "theta_est"):  # fmt: skip
                 out_c[name] = tick[name].copy()
             out_c["running"] = tick["running"].astype(bool)
             return out_c
+        ctx = self._sensed if self._sensed is not None else self._sense_tick()
         r, m = ctx["reading"], ctx["sensed"].meas
         out: dict[str, Any] = {"t": ctx["t"]}
         for j, name in enumerate(self.state_names):
@@ -915,12 +924,12 @@ class Simulation:
         x = self.x
         if self._stepper is not None:  # the compiled driver measures the tick
             self._drop_finished_pushes(t + T)
-            vxref, xiref = self._references(t)
-            received = self._commands is not None
-            tick = self._stepper.sense(float(vxref[0]), float(xiref[0]), received=received)
-            self._sensed = {"t": t, "tick": tick, "vxref": float(vxref[0]),
-                            "xiref": float(xiref[0]), "received": received}  # fmt: skip
-            return self._sensed
+            if self._commands is not None:
+                v, xi = self._commands.references(t)
+            else:
+                v, xi = c.speed(t), c.yaw_rate(t)
+            return {"t": t, "vxref": float(v), "xiref": float(xi),
+                    "received": self._commands is not None}  # fmt: skip
         w = disturbance_forces(self._pushes, self._payloads_on, t, t + T, x[:, IX.theta], self.p)
         self._drop_finished_pushes(t + T)
         w_arr = np.zeros((n, 3)) if w is None else w
@@ -1036,7 +1045,7 @@ class Simulation:
             # Geeros.py zeroes the received set-points (x1, x2) at each start.
             self._commands.vxref = self._commands.xiref = 0.0
         record: dict[str, Any] = {"t": ctx["t"]}
-        record.update((name, values[0].copy()) for name, values in out.items())
+        record.update(st.tick_signals(out))
         record["fallen"] = st.state["fallen_tick"].astype(bool)
         self._sync()
         self.k += 1
