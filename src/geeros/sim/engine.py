@@ -596,7 +596,7 @@ class Simulation:
         if self.compiled:  # the robots' state in C, from this set-up
             self._stepper = fastloop.Stepper(self)
             self._n_events = 0
-            self._codes = None
+            self._codes: np.ndarray | None = None
 
     def _sync(self) -> None:
         """The compiled driver's robots into :attr:`x`, :attr:`status`, :attr:`frozen`
@@ -605,7 +605,7 @@ class Simulation:
         self.x = st.x.copy()
         self.frozen = st.state["frozen"].astype(bool)
         codes = st.state["status"]
-        if getattr(self, "_codes", None) is None or not np.array_equal(codes, self._codes):
+        if self._codes is None or not np.array_equal(codes, self._codes):
             self._codes = codes.copy()
             self.status = np.array([_STATUS[s] for s in codes], dtype=object)
         self.events += st.events[self._n_events :]

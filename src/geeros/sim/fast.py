@@ -814,9 +814,15 @@ class Stepper:
             self._cfg.n_load = len(self._loads)
         return self._arr
 
-    def tick_signals(self, out: np.ndarray) -> dict[str, np.ndarray]:
-        """The first tick of a :meth:`step` result ``(1, N)`` as contiguous ``(N,)`` arrays
-        (one copy, shared by none of the stepper's buffers)."""
+    def tick_signals(self, out: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The first tick of a :meth:`step` result (``(1, N)`` arrays) as contiguous ``(N,)``
+        arrays (one copy, shared by none of the stepper's buffers).
+
+        Parameters
+        ----------
+        out : dict
+            What :meth:`step` returned.
+        """
         block = np.stack(list(out.values()))[:, 0, :]  # (signals, N), a new array
         return dict(zip(out, block, strict=True))
 
