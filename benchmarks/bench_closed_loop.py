@@ -102,7 +102,7 @@ class PythonControlSimulation(Simulation):
     def __init__(self, config: SimConfig) -> None:
         if config.delay or config.jitter or config.solver != "rk4":
             raise ValueError("the baseline supports delay = jitter = 0 and the rk4 config only")
-        super().__init__(config)
+        super().__init__(config, compiled=False)  # the hook is in the Python step code
         model = GeerosModel(self.p0[0], variant=config.variant, backend="numpy")  # type: ignore[arg-type]
         self.plant = ct.nlsys(
             updfcn=lambda t, x, u, params: model.f(t, x, u[:2], u[2:]),
