@@ -291,15 +291,174 @@ def test_profile_samples_equal_the_scalar_call():
     np.testing.assert_array_equal(fast.profile_samples(Profile(), t), np.zeros(200))
 
 
-def test_compiled_batch_reports_progress_per_robot_and_the_same_result():
-    # A long batch shows progress: the compiled loop reports the fraction of robots done,
-    # about every 1 % (here every 2 of 250 robots), increasing to exactly 1; reporting
-    # does not change the result.
+def test_compiled_batch_reports_progress_per_block_and_the_same_result(monkeypatch):
+    # A long batch shows progress: the compiled loop reports the fraction of robots done
+    # about every 1 % (every 2 of 250 robots), as each block of GEEROS_BLOCK = 8 robots
+    # finishes (each crosses a multiple of 2): on one thread 31 full blocks and the last 2
+    # robots; on two, reports of blocks finishing together merge, still increasing to
+    # exactly 1. Reporting does not change the result.
     cfg = SimConfig(duration=0.5, seed=3)
     seen: list[float] = []
+    monkeypatch.setenv("GEEROS_THREADS", "1")
     with_progress = simulate(cfg, n=250, progress=seen.append, fast=True)
-    assert len(seen) == 125 and seen[0] == pytest.approx(2 / 250) and seen[-1] == 1.0
+    assert len(seen) == 32 and seen[0] == pytest.approx(8 / 250) and seen[-1] == 1.0
+    assert all(b > a for a, b in itertools.pairwise(seen))
+    monkeypatch.setenv("GEEROS_THREADS", "2")
+    seen = []
+    simulate(cfg, n=250, progress=seen.append, fast=True)
+    assert 16 <= len(seen) <= 32 and seen[-1] == 1.0
     assert all(b > a for a, b in itertools.pairwise(seen))
     plain = simulate(cfg, n=250, fast=True)
     for k in plain.signals:
         assert np.array_equal(with_progress.signals[k], plain.signals[k]), k
+
+
+WHOLE_PERIOD = SensorConfig(imu_timing=False, astar_phase=False)
+
+
+@pytest.mark.parametrize("sensors", [SensorConfig(), WHOLE_PERIOD], ids=["substeps", "period"])
+def test_lockstep_blocks_do_not_change_a_robot(monkeypatch, sensors):
+    # The batch driver runs robots in lockstep blocks of GEEROS_BLOCK = 8 (the last one
+    # padded with copies of its last robot). 19 different robots (bodies, tilts, one that
+    # falls to the ground early and lies frozen beside running lanes), realistic sensors
+    # with jitter (each lane splits its period at its own physics step) and a delay: in one
+    # batch on 1 and 2 threads, reversed, and in other batch sizes (so in other blocks,
+    # other lanes, other pads), every robot's signals, events and status are the same bit
+    # for bit, and equal the Python engine's. With the IMU and A-Star timed the period is
+    # integrated one physics step at a time (substeps); without, in one or two calls per
+    # block, or step by step when the lanes' splits differ.
+    n = 19
+    rng = np.random.default_rng(7)
+    p = preset("document")
+    masses, heights = 1.0 + 0.2 * rng.random(n), 0.1 + 0.03 * rng.random(n)
+    params = [p.with_overrides({"M": float(m), "a": float(a)})
+              for m, a in zip(masses, heights, strict=True)]  # fmt: skip
+    x0 = np.zeros((n, 8))
+    x0[:, 4] = np.radians(rng.uniform(-8.0, 8.0, n))
+    x0[5, 4] = math.radians(60.0)  # falls at once
+    cfg = SimConfig(duration=0.6, params=params, x0=x0, jitter=0.002, delay=0.003, seed=5,
+                    robot_ids=np.arange(n), sensors=sensors)  # fmt: skip
+
+    def sub(idx: list[int]) -> SimConfig:
+        return cfg.with_overrides(params=[params[i] for i in idx], x0=x0[idx],
+                                  robot_ids=np.array(idx))  # fmt: skip
+
+    monkeypatch.setenv("GEEROS_THREADS", "1")
+    assert Simulation(cfg).sensors.needs_substeps == (sensors.imu_timing or sensors.astar_phase)
+    one = simulate(cfg, fast=True)
+    assert one.status[5] == "fell" and (one.status == "ok").sum() >= 10
+    monkeypatch.setenv("GEEROS_THREADS", "2")
+    two = simulate(cfg, fast=True)
+    rev = list(range(n))[::-1]
+    reversed_ = simulate(sub(rev), fast=True)
+    parts = [(idx, simulate(sub(idx), fast=True)) for idx in ([5], [18, 2, 9], list(range(3, 12)))]
+    oracle = simulate(cfg, fast=False)
+    for name in one.signals:
+        np.testing.assert_array_equal(two.signals[name], one.signals[name], err_msg=name)
+        np.testing.assert_array_equal(reversed_.signals[name], one.signals[name][:, rev])
+        for idx, res in parts:
+            np.testing.assert_array_equal(res.signals[name], one.signals[name][:, idx])
+        np.testing.assert_array_equal(oracle.signals[name], one.signals[name], err_msg=name)
+    assert one.events == two.events == oracle.events
+    assert one.status.tolist() == two.status.tolist() == oracle.status.tolist()
+    assert reversed_.status.tolist() == one.status[rev].tolist()
+
+
+# The block kernels of the contract (model/_kernels.c, GEEROS_HAVE_RK4_BLOCK), written here
+# lane by lane on the scalar functions with the parameters as coefficients: a stand-in that
+# checks the batch driver's use of their structure-of-arrays layout (x, u, w, coef, out:
+# element i of lane j at [i * 8 + j]; per-lane coefficients) whatever the generated ones.
+BLOCK_STUB = """
+#define GEEROS_BLOCK 8
+#define GEEROS_HAVE_RK4_BLOCK 1
+#define STUB_NP {n_p}
+#define GEEROS_RIGID_NCOEF STUB_NP
+#define GEEROS_INDUCTANCE_NCOEF STUB_NP
+#define GEEROS_SEED_RIGID_NCOEF STUB_NP
+#define GEEROS_SEED_INDUCTANCE_NCOEF STUB_NP
+typedef void (*stub_rhs)(const double *, const double *, const double *, const double *,
+                         double *);
+static void stub_rhs_block(stub_rhs f, int nx, const double *x, const double *u,
+                           const double *w, const double *coef, double *out) {{
+    for (int j = 0; j < 8; ++j) {{
+        double xl[16], ul[2], wl[3], pl[STUB_NP], o[16];
+        for (int i = 0; i < nx; ++i) xl[i] = x[i * 8 + j];
+        for (int i = 0; i < 2; ++i) ul[i] = u[i * 8 + j];
+        for (int i = 0; i < 3; ++i) wl[i] = w[i * 8 + j];
+        for (int i = 0; i < STUB_NP; ++i) pl[i] = coef[i * 8 + j];
+        f(xl, ul, wl, pl, o);
+        for (int i = 0; i < nx; ++i) out[i * 8 + j] = o[i];
+    }}
+}}
+static void stub_rk4_block(stub_rhs f, int nx, int64_t nsteps, double h, double *x,
+                           const double *u, const double *w, const double *coef) {{
+    double k1[128], k2[128], k3[128], k4[128], xt[128];
+    for (int64_t s = 0; s < nsteps; ++s) {{
+        stub_rhs_block(f, nx, x, u, w, coef, k1);
+        for (int i = 0; i < nx * 8; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+        stub_rhs_block(f, nx, xt, u, w, coef, k2);
+        for (int i = 0; i < nx * 8; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+        stub_rhs_block(f, nx, xt, u, w, coef, k3);
+        for (int i = 0; i < nx * 8; ++i) xt[i] = x[i] + h * k3[i];
+        stub_rhs_block(f, nx, xt, u, w, coef, k4);
+        for (int i = 0; i < nx * 8; ++i)
+            x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }}
+}}
+#define STUB(NAME, NX)                                                                     \\
+    void geeros_##NAME##_coef(const double *p, double *coef) {{                             \\
+        for (int i = 0; i < STUB_NP; ++i) coef[i] = p[i];                                   \\
+    }}                                                                                      \\
+    void geeros_##NAME##_rhs_block(const double *x, const double *u, const double *w,       \\
+                                   const double *coef, double *out) {{                      \\
+        stub_rhs_block(geeros_##NAME##_rhs, NX, x, u, w, coef, out);                        \\
+    }}                                                                                      \\
+    void geeros_##NAME##_rk4_block(int64_t nsteps, double h, double *x, const double *u,    \\
+                                   const double *w, const double *coef) {{                  \\
+        stub_rk4_block(geeros_##NAME##_rhs, NX, nsteps, h, x, u, w, coef);                  \\
+    }}
+STUB(rigid, 8)
+STUB(inductance, 10)
+STUB(seed_rigid, 8)
+STUB(seed_inductance, 10)
+void geeros_imu_block(const double *x, const double *dx, const double *g,
+                      const double *height, double *out) {{
+    for (int j = 0; j < 8; ++j) {{
+        double xl[16], dxl[16], pl[STUB_NP] = {{0}}, o[5];
+        for (int i = 0; i < 8; ++i) xl[i] = x[i * 8 + j], dxl[i] = dx[i * 8 + j];
+        pl[{i_g}] = g[j];
+        geeros_imu(xl, dxl, pl, &height[j], o);
+        for (int i = 0; i < 5; ++i) out[i * 8 + j] = o[i];
+    }}
+}}
+"""
+
+
+def test_the_batch_driver_through_block_kernels(tmp_path, monkeypatch):
+    # The loop built against kernels that have the contract's block functions (the stand-in
+    # above): the same numbers as the Python engine, substeps or not, with jitter, payloads
+    # (coefficients recomputed when a lane's stage changes) and a partial last block.
+    from geeros.model import ckernels
+    from geeros.params import PARAMETER_NAMES
+    from geeros.sim import noise
+
+    (tmp_path / "model").mkdir()
+    (tmp_path / "sim").mkdir()
+    stub = BLOCK_STUB.format(n_p=len(PARAMETER_NAMES), i_g=PARAMETER_NAMES.index("g"))
+    kernels = tmp_path / "model" / "_kernels.c"
+    kernels.write_text(ckernels.SOURCE.read_text() + stub)
+    for src in (fast.SOURCE, fast.HEADER, noise.HEADER):
+        (tmp_path / "sim" / src.name).write_text(src.read_text())
+    source = tmp_path / "sim" / fast.SOURCE.name
+    lib = fast._load((source,), "geeros-fastloop-blockstub",
+                     (tmp_path / "sim" / fast.HEADER.name, tmp_path / "sim" / noise.HEADER.name,
+                      kernels))  # fmt: skip
+    assert lib is not None
+    monkeypatch.setattr(fast, "_library", lambda: lib)
+    load = Payload(0.2, 0.3, 0.1, 0.01)
+    for sensors in (SensorConfig(), WHOLE_PERIOD, SensorConfig(ideal=True)):
+        assert_same(SimConfig(n=11, duration=0.5, params=batch_params() * 3 + batch_params()[:2],
+                              x0=TILT, jitter=0.002, seed=6, sensors=sensors,
+                              payloads=(load,)))  # fmt: skip
+    assert_same(SimConfig(n=3, duration=0.3, variant="inductance", equations="seed",
+                          x0=[*TILT, 0.0, 0.0]))  # fmt: skip

@@ -14,10 +14,11 @@ Two files are generated from it, never edited by hand (``python -m geeros.robot`
 rewrites them, ``--check`` fails when they are stale; ``tests/test_robot_spec.py`` runs the
 check):
 
-* ``sim/_fastloop_spec.h``: the constants and the two structures the compiled loop
-  (``sim/_fastloop.c``) is called with, fixed-width integers (``int64_t``) on both sides;
-  :mod:`geeros.sim.fast` builds its ctypes mirror from :data:`FAST_CONFIG_FIELDS` and
-  :data:`FAST_ARRAYS_FIELDS`, the same description;
+* ``sim/_fastloop_spec.h``: the constants and the three structures of the compiled loop
+  (``sim/_fastloop.c``): the two it is called with and one robot's state between ticks,
+  fixed-width integers (``int64_t``) on both sides; :mod:`geeros.sim.fast` builds its
+  ctypes mirror from :data:`FAST_CONFIG_FIELDS`, :data:`FAST_ARRAYS_FIELDS` and
+  :data:`FAST_STATE_FIELDS`, the same description;
 * ``web/src/spec.generated.ts``: what the cockpit needs (multiplier names, periods,
   timeout, limits, unit factors, the program's yaw sign).
 
@@ -204,6 +205,11 @@ FIELD_TYPES: Final[dict[str, tuple[str, str]]] = {
     "out": ("double *", "c_void_p"),
     "iout": ("int64_t *", "c_void_p"),
     "progress": ("void (*{name})(int64_t done, int64_t total)", "progress"),
+    # fixed-size arrays inside the per-robot state (C "double name[16]", ctypes c_double * 16)
+    "x16": ("double {name}[16]", "x16"),
+    "r2": ("double {name}[2]", "r2"),
+    "r3": ("double {name}[3]", "r3"),
+    "sig": ("double {name}[GEEROS_N_SIGNALS]", "sig"),
 }
 
 
@@ -245,6 +251,7 @@ FAST_CONFIG_FIELDS: Final = (
     *_fields("real", "settle_threshold", "metrics: |theta| for settling, rad"),
     *_fields("real", "t_disturb", "last push or payload event, s (-inf: none)"),
     *_fields("real", "sat_limit", "command limit for the saturation time, V (inf: none)"),
+    *_fields("int", "received_refs", "1: set-points received, a robot starting uses 0 then"),
 )
 
 #: Signals the compiled loop can record after the states, in its order (the engine's).
@@ -303,6 +310,32 @@ FAST_ARRAYS_FIELDS: Final = (
     ("status", "iout", "(n,) output: 0 ok, 1 fell, 2 diverged"),
     ("progress", "progress", "optional: called every progress_every robots"),
     ("progress_every", "int", ""),
+)
+
+#: ``geeros_fast_state``: one robot's state between ticks of the compiled loop (what was
+#: ``run_robot``'s locals), shared by the batch driver and the per-tick step driver; the
+#: encoder window is a separate ``(window + 1) x 2`` buffer per robot. The "tick" fields
+#: are the last tick's intermediate values, passed from one phase to the next (sense ->
+#: act -> integrate -> check); ``sig`` holds the tick's signals in FAST_SIGNALS order.
+FAST_STATE_FIELDS: Final = (
+    ("x", "x16", "plant state (nx used)"),
+    ("u", "r2", "voltages applied in the previous period (the latency's), V"),
+    ("w", "r3", "tick: disturbance forces Q_theta_m, Q_theta, Q_psi"),
+    ("sig", "sig", "tick: FAST_SIGNALS"),
+    *_fields("int", "k", "next tick"),
+    *_fields("int", "stage", "payload stages on (parameters p_stage[stage])"),
+    *_fields("int", "running frozen status n_events", "program; 0 ok, 1 fell, 2 diverged"),
+    *_fields("int", "pending fallen", "program: a start asked (lift), stopped by a fall"),
+    *_fields("int", "fallen_tick", "tick: fallen or fell as the tick's signals were taken"),
+    *_fields("real", "signe_ax theta_est I1 I2", "program: I_v, I_xi or eta_v, eta_xi"),
+    *_fields("real", "e_prev e dt2", "timing: wake-up lateness"),
+    *_fields("int", "have_start have_hist k_hist", "sensors"),
+    *_fields("real", "fa fg ra rg na ng aD aG", "IMU filter, latch, noise; A-Star counts"),
+    *_fields("int", "started fell", "tick: the program's events"),
+    *_fields("int", "sensed", "1: this tick is measured (sense done, act to come)"),
+    *_fields("real", "law_vxref law_xiref", "tick: the set-points the law uses"),
+    *_fields("real", "mt t0 t_ref last_late speed_sq yaw_sq peak fall_time", "metrics"),
+    *_fields("int", "have_t0 run_count sat_count"),
 )
 
 # ---------------------------------------------------------------- generation
@@ -365,6 +398,8 @@ def render_c_header() -> str:
         *_c_struct("geeros_fast_config", FAST_CONFIG_FIELDS),
         "",
         *_c_struct("geeros_fast_arrays", FAST_ARRAYS_FIELDS),
+        "",
+        *_c_struct("geeros_fast_state", FAST_STATE_FIELDS),
         "",
         "#endif",
         "",

@@ -85,6 +85,7 @@ typedef struct {
     double settle_threshold; /* metrics: |theta| for settling, rad */
     double t_disturb; /* last push or payload event, s (-inf: none) */
     double sat_limit; /* command limit for the saturation time, V (inf: none) */
+    int64_t received_refs; /* 1: set-points received, a robot starting uses 0 then */
 } geeros_fast_config;
 
 typedef struct {
@@ -119,5 +120,55 @@ typedef struct {
     void (*progress)(int64_t done, int64_t total); /* optional: called every progress_every robots */
     int64_t progress_every;
 } geeros_fast_arrays;
+
+typedef struct {
+    double x[16]; /* plant state (nx used) */
+    double u[2]; /* voltages applied in the previous period (the latency's), V */
+    double w[3]; /* tick: disturbance forces Q_theta_m, Q_theta, Q_psi */
+    double sig[GEEROS_N_SIGNALS]; /* tick: FAST_SIGNALS */
+    int64_t k; /* next tick */
+    int64_t stage; /* payload stages on (parameters p_stage[stage]) */
+    int64_t running; /* program; 0 ok, 1 fell, 2 diverged */
+    int64_t frozen;
+    int64_t status;
+    int64_t n_events;
+    int64_t pending; /* program: a start asked (lift), stopped by a fall */
+    int64_t fallen;
+    int64_t fallen_tick; /* tick: fallen or fell as the tick's signals were taken */
+    double signe_ax; /* program: I_v, I_xi or eta_v, eta_xi */
+    double theta_est;
+    double I1;
+    double I2;
+    double e_prev; /* timing: wake-up lateness */
+    double e;
+    double dt2;
+    int64_t have_start; /* sensors */
+    int64_t have_hist;
+    int64_t k_hist;
+    double fa; /* IMU filter, latch, noise; A-Star counts */
+    double fg;
+    double ra;
+    double rg;
+    double na;
+    double ng;
+    double aD;
+    double aG;
+    int64_t started; /* tick: the program's events */
+    int64_t fell;
+    int64_t sensed; /* 1: this tick is measured (sense done, act to come) */
+    double law_vxref; /* tick: the set-points the law uses */
+    double law_xiref;
+    double mt; /* metrics */
+    double t0;
+    double t_ref;
+    double last_late;
+    double speed_sq;
+    double yaw_sq;
+    double peak;
+    double fall_time;
+    int64_t have_t0;
+    int64_t run_count;
+    int64_t sat_count;
+} geeros_fast_state;
 
 #endif

@@ -3,9 +3,13 @@
 Why: :func:`geeros.sim.engine.simulate` in Python spends about 300 us per 10 ms control
 tick in interpreter and NumPy overhead (sensors, program, references, actuators, record),
 for a plant RK4 that is already C; a 10 s run takes ~320 ms, only ~5x faster than
-python-control's ``input_output_response`` of the same loop. ``_fastloop.c`` runs every
-tick of every robot in one call, the robots shared out among worker threads (every core,
-``$GEEROS_THREADS``); ``benchmarks/bench_closed_loop.py`` and ``bench_batch.py`` measure it.
+python-control's ``input_output_response`` of the same loop. ``_fastloop.c`` is one
+closed-loop code (a tick's phases on a per-robot state struct, the period integrated for a
+block of ``GEEROS_BLOCK`` robots side by side) with two drivers: the batch driver
+(:func:`run`: every tick of every robot in one call, blocks of robots shared out among
+worker threads, every core, ``$GEEROS_THREADS``) and the per-tick step driver
+(:class:`Stepper`: the robots' states kept between calls, each tick's inputs given by the
+caller); ``benchmarks/bench_closed_loop.py`` and ``bench_batch.py`` measure them.
 
 What stays in Python, so that there is one source of each thing:
 
@@ -22,7 +26,8 @@ the metrics are reduced in C as the run goes and only the signals of
 :class:`~geeros.sim.result.Record` are written. :func:`supports` fails closed (every field
 of the configuration must be one it knows). ``tests/test_sim_fast.py`` checks the signals,
 events, status and metrics against the Python engine for every shipped scenario, ideal and
-realistic sensors, jitter and delay, and batches of robots with different parameters.
+realistic sensors, jitter and delay, and batches of robots with different parameters;
+``tests/test_sim_stepper.py`` the step driver against the Python step code, tick by tick.
 
 >>> from geeros.sim.engine import SimConfig
 >>> bool(supports(SimConfig())), supports(SimConfig(estimator="kalman")).reason
@@ -52,7 +57,7 @@ from geeros.control.program import (
     START_GRAVITY,
     START_MODES,
 )
-from geeros.errors import UnsupportedConfigError
+from geeros.errors import GeerosInputError, UnsupportedConfigError
 from geeros.i18n import _t
 from geeros.model import ckernels
 from geeros.params import PARAMETER_NAMES
@@ -98,6 +103,8 @@ def _ctypes_fields(fields: tuple[tuple[str, str, str], ...]) -> list[tuple[str, 
     """The ctypes fields of a structure described in :mod:`geeros.robot` (same order)."""
     types = {kind: getattr(ctypes, name, None) for kind, (_, name) in spec.FIELD_TYPES.items()}
     types["progress"] = _PROGRESS
+    types.update(x16=ctypes.c_double * 16, r2=ctypes.c_double * 2, r3=ctypes.c_double * 3,
+                 sig=ctypes.c_double * len(spec.FAST_SIGNALS))  # fmt: skip
     return [(name, types[kind]) for name, kind, _ in fields]
 
 
@@ -113,22 +120,44 @@ class _Arrays(ctypes.Structure):
     _fields_ = _ctypes_fields(spec.FAST_ARRAYS_FIELDS)
 
 
-@cache
-def _library() -> Any:
-    """The kernels linked with the loop, compiled on first use; ``None`` if impossible."""
+class _State(ctypes.Structure):
+    """Mirror of ``geeros_fast_state``: one robot between ticks (:class:`Stepper` holds them)."""
+
+    _fields_ = _ctypes_fields(spec.FAST_STATE_FIELDS)
+
+
+def _load(sources: tuple[Path, ...], stem: str, headers: tuple[Path, ...]) -> Any:
+    """The loop compiled from ``sources`` (fast flags, else portable ones), its entry points
+    typed; ``None`` if it cannot be built."""
     lib = None
     for flags in (FAST_FLAGS, PORTABLE_FLAGS):
         try:
-            lib = ckernels.build((SOURCE,), "geeros-fastloop", HEADERS, flags)
+            lib = ckernels.build(sources, stem, headers, flags)
             break
         except OSError:
             continue
     if lib is None:
         return None
-    fn = lib.geeros_fast_run
-    fn.argtypes = [ctypes.POINTER(_Config), ctypes.POINTER(_Arrays)]
-    fn.restype = ctypes.c_int64
-    return fn
+    cfg, arr = ctypes.POINTER(_Config), ctypes.POINTER(_Arrays)
+    st, buf = ctypes.POINTER(_State), ctypes.c_void_p
+    signatures = {
+        "geeros_fast_run": ([cfg, arr], ctypes.c_int64),
+        "geeros_fast_init": ([cfg, arr, st], None),
+        "geeros_fast_sense": ([cfg, arr, st, buf, buf], None),
+        "geeros_fast_step": ([cfg, arr, st, buf, ctypes.c_int64, buf, buf], ctypes.c_int64),
+        "geeros_fast_start": ([cfg, arr, st, buf, buf], None),
+        "geeros_fast_place": ([cfg, arr, st, buf, buf, buf], None),
+    }
+    for name, (argtypes, restype) in signatures.items():
+        fn = getattr(lib, name)
+        fn.argtypes, fn.restype = argtypes, restype
+    return lib
+
+
+@cache
+def _library() -> Any:
+    """The kernels linked with the loop, compiled on first use; ``None`` if impossible."""
+    return _load((SOURCE,), "geeros-fastloop", HEADERS)
 
 
 @dataclass(frozen=True)
@@ -311,27 +340,11 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         If the configuration is not supported (:func:`supports` says why).
     """
     c = sim.config
-    why = supports(c)
-    if not why:
-        raise UnsupportedConfigError(
-            _t("the fast path cannot run this configuration: {reason}", reason=why.reason)
-        )
-    N, nx = sim.n, sim.n_x
+    _check_supported(sim)
+    N = sim.n
     K = sim.n_ticks + 1
     T = c.control_dt
     ts = np.arange(K) * T  # the engine's t = k * T
-    ctrl: Any = sim.program.controller
-    est, sens = sim.program.estimator, sim.sensors
-    if not isinstance(est, ComplementaryFilter):
-        raise UnsupportedConfigError(
-            _t("the fast path cannot run the {name} estimator", name=est.name)
-        )
-    # Gains and multipliers.
-    mult = np.column_stack([ctrl.mult[k] for k in spec.MULTIPLIERS])
-    if isinstance(ctrl, StockController):
-        gains = np.column_stack([ctrl.g[k] for k in spec.GAIN_NAMES])  # _fastloop.c's order
-    else:
-        gains = np.column_stack([ctrl.K_b, ctrl.K_y])
     # Payloads: parameter stages (Payload.apply) and the ticks they start at.
     loads = sorted(c.payloads, key=lambda q: q.t)  # the engine's order
     stages = [sim.p0.copy()]
@@ -340,7 +353,6 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         stages.append(load.apply(stages[-1]))
         k_on.append(_first(load.t <= ts + 1e-12, K))
         k_torque.append(_first(load.t <= ts, K))
-    mass = [np.broadcast_to(np.asarray(q.mass_kg, float), (N,)) for q in loads]
     # Pushes: fraction of each period [t, t + T] covered (Push.overlap, vectorised).
     pushes = list(c.pushes)
     frac = [np.maximum(np.minimum(ts + T, q.t + q.duration_s) - np.maximum(ts, q.t), 0.0)
@@ -355,65 +367,21 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     samples = (K - 1) // every + 1 if kept and columns.size else 0
     slot = np.full(N, -1, dtype=np.int64)
     slot[columns] = np.arange(columns.size)
-    sc = c.sensors
-    acfg = c.actuators
-    v_limit = acfg.v_limit if acfg.limit else None
-    cfg = _Config(
-        n=N, nx=nx, ticks=K, nsub=sim.nsub, variant=0 if c.variant == "rigid" else 1,
-        equations=0 if c.equations == "exact" else 1,
-        i_R=PARAMETER_NAMES.index("R"), i_W=PARAMETER_NAMES.index("W"),
-        i_a=PARAMETER_NAMES.index("a"), i_g=PARAMETER_NAMES.index("g"),
-        n_p=len(PARAMETER_NAMES), T=T, h=c.physics_dt, delay=c.delay, jitter=int(c.jitter > 0),
-        jitter_s=float(c.jitter), seed=int(c.seed),
-        ideal=sc.ideal, enc_quant=sc.encoder_quantisation, speed_window=sc.speed_window,
-        window=sc.window, enc_rel=sc.encoder_relative, accel_contam=sc.accel_contamination,
-        lowpass=sc.lowpass, quant=sc.quantisation, fixed_h_imu=sc.h_imu is not None,
-        accel_round=sc.accel_rounding, substeps=sens.needs_substeps,
-        imu_timed=sens.imu_timed, astar_timed=sens.astar_timed, reg_period=sens.reg_period,
-        alpha_h=sens._alpha_h, accel_range=sc.accel_range_g,
-        h_imu=0.0 if sc.h_imu is None else float(sc.h_imu), cpr=sens._cpr,
-        spd_factor=sens._spd_factor, sd_acc=sens._sd_acc,
-        sd_gyro=sens._sd_gyro, alpha=sens._alpha, lsb_acc=sens._lsb_acc,
-        lsb_gyro=sens._lsb_gyro, start_mode=START_MODES.index(c.start),
-        controller=0 if isinstance(ctrl, StockController) else 1, tau=est.tau,
-        fall_threshold=FALL_THRESHOLD_G, fall_angle=c.fall_angle, R_p=sens._R_p,
-        W_p=sens._W_p, start_gravity=START_GRAVITY, signe_power_on=SIGNE_AX_POWER_ON,
-        limit=acfg.limit,
-        pwm=acfg.pwm, v_limit=acfg.v_limit, v_batt=acfg.v_batt,
-        v_batt_floor=acfg.v_batt_floor, discharge=acfg.discharge,
-        battery_read=0.0 if acfg.battery_read_s is None else acfg.battery_read_s,
-        n_push=len(pushes), n_load=len(loads), threads=threads(),
+    v_limit = c.actuators.v_limit if c.actuators.limit else None
+    cfg = _config(
+        sim, ticks=K, n_push=len(pushes), n_load=len(loads), threads=threads(),
         n_rec_signals=len(kept) if samples else 0, rec_every=every, n_rec_samples=samples,
         n_rec_robots=columns.size if samples else 0,
-        settle_threshold=float(np.radians(SETTLE_DEG)),
         t_disturb=max((item[3].t for item in disturbed), default=-math.inf),
-        sat_limit=math.inf if v_limit is None else float(v_limit),
+        sat_limit=math.inf if v_limit is None else float(v_limit), received_refs=0,
     )  # fmt: skip
     buffers = {
-        "x0": sim.x0,
-        "p_stage": np.stack(stages),
-        "load_k_on": np.array(k_on, dtype=np.int64).reshape(-1),
-        "load_k_torque": np.array(k_torque, dtype=np.int64).reshape(-1),
-        "load_mass": np.array(mass).reshape(len(loads), N),
-        "load_offset": np.array([q.offset_m for q in loads], float),
+        **_robot_buffers(sim),
+        **_load_buffers(loads, stages, k_on, k_torque, N),
+        **_push_buffers(pushes, N),
         "push_frac": np.array(frac).reshape(len(pushes), K),
-        "push_sign": np.array([1.0 if q.direction == "forward" else -1.0 for q in pushes]),
-        "push_force": np.array(
-            [np.broadcast_to(np.asarray(q.force_N, float), (N,)) for q in pushes]
-        ).reshape(len(pushes), N),
-        "push_height": np.array(
-            [math.nan if q.height_m is None else q.height_m for q in pushes], float
-        ),
-        "push_lateral": np.array([q.lateral_offset_m for q in pushes], float),
-        "robot_ids": sim.noise.ids,
-        "bias": sens._bias,
-        "offset": sens._offset,
-        "reg_phase": sens.reg_phase,
-        "astar_sub": sens.astar_substep,
         "vxref": profile_samples(c.speed, ts),
         "xiref": profile_samples(c.yaw_rate, ts),
-        "gains": gains,
-        "mult": mult,
         "rec_signal": np.array([names.index(k) for k in kept], dtype=np.int64),
         "rec_slot": slot if samples else np.full(N, -1, dtype=np.int64),
         "signals": np.empty((len(kept) if samples else 0, samples, columns.size)),
@@ -426,7 +394,7 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     status = np.zeros(N, dtype=np.int64)
     counts = np.zeros(N, dtype=np.int64)
     capacity = _initial_capacity(N)
-    fn = _library()
+    fn = _library().geeros_fast_run
     report = _PROGRESS(lambda done, total: progress(done / total)) if progress else _PROGRESS()
     while True:
         events = np.zeros((N, capacity, 2), dtype=np.int64)
@@ -456,6 +424,108 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
         streamed=streamed_metrics(buffers["metrics"], status_names, T),
         columns=None if record.robots is None else columns,
     )
+
+
+def _check_supported(sim: Any) -> None:
+    """Refuses a simulation :func:`supports` does not accept (or not the complementary filter)."""
+    why = supports(sim.config)
+    if not why:
+        raise UnsupportedConfigError(
+            _t("the fast path cannot run this configuration: {reason}", reason=why.reason)
+        )
+    est = sim.program.estimator
+    if not isinstance(est, ComplementaryFilter):
+        raise UnsupportedConfigError(
+            _t("the fast path cannot run the {name} estimator", name=est.name)
+        )
+
+
+def gains_of(controller: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The controller's gains ``(N, 6)`` in ``_fastloop.c``'s order and multipliers ``(N, 4)``.
+
+    Parameters
+    ----------
+    controller : StockController or StateFeedbackController
+        The program's controller (its multipliers as they are now).
+    """
+    mult = np.column_stack([controller.mult[k] for k in spec.MULTIPLIERS])
+    if isinstance(controller, StockController):
+        gains = np.column_stack([controller.g[k] for k in spec.GAIN_NAMES])
+    else:
+        gains = np.column_stack([controller.K_b, controller.K_y])
+    return np.ascontiguousarray(gains, float), np.ascontiguousarray(mult, float)
+
+
+def _config(sim: Any, **fields: Any) -> _Config:
+    """The loop's constants for ``sim`` (its set-up), with ``fields`` of the call."""
+    c = sim.config
+    est, sens = sim.program.estimator, sim.sensors
+    sc, acfg = c.sensors, c.actuators
+    ctrl = sim.program.controller
+    return _Config(
+        n=sim.n, nx=sim.n_x, nsub=sim.nsub, variant=0 if c.variant == "rigid" else 1,
+        equations=0 if c.equations == "exact" else 1,
+        i_R=PARAMETER_NAMES.index("R"), i_W=PARAMETER_NAMES.index("W"),
+        i_a=PARAMETER_NAMES.index("a"), i_g=PARAMETER_NAMES.index("g"),
+        n_p=len(PARAMETER_NAMES), T=c.control_dt, h=c.physics_dt, delay=c.delay,
+        jitter=int(c.jitter > 0), jitter_s=float(c.jitter), seed=int(c.seed),
+        ideal=sc.ideal, enc_quant=sc.encoder_quantisation, speed_window=sc.speed_window,
+        window=sc.window, enc_rel=sc.encoder_relative, accel_contam=sc.accel_contamination,
+        lowpass=sc.lowpass, quant=sc.quantisation, fixed_h_imu=sc.h_imu is not None,
+        accel_round=sc.accel_rounding, substeps=sens.needs_substeps,
+        imu_timed=sens.imu_timed, astar_timed=sens.astar_timed, reg_period=sens.reg_period,
+        alpha_h=sens._alpha_h, accel_range=sc.accel_range_g,
+        h_imu=0.0 if sc.h_imu is None else float(sc.h_imu), cpr=sens._cpr,
+        spd_factor=sens._spd_factor, sd_acc=sens._sd_acc,
+        sd_gyro=sens._sd_gyro, alpha=sens._alpha, lsb_acc=sens._lsb_acc,
+        lsb_gyro=sens._lsb_gyro, start_mode=START_MODES.index(c.start),
+        controller=0 if isinstance(ctrl, StockController) else 1, tau=est.tau,
+        fall_threshold=FALL_THRESHOLD_G, fall_angle=c.fall_angle, R_p=sens._R_p,
+        W_p=sens._W_p, start_gravity=START_GRAVITY, signe_power_on=SIGNE_AX_POWER_ON,
+        limit=acfg.limit,
+        pwm=acfg.pwm, v_limit=acfg.v_limit, v_batt=acfg.v_batt,
+        v_batt_floor=acfg.v_batt_floor, discharge=acfg.discharge,
+        battery_read=0.0 if acfg.battery_read_s is None else acfg.battery_read_s,
+        settle_threshold=float(np.radians(SETTLE_DEG)), **fields,
+    )  # fmt: skip
+
+
+def _robot_buffers(sim: Any) -> dict[str, np.ndarray]:
+    """Each robot's constants: initial state, noise stream, sensor constants, gains."""
+    sens = sim.sensors
+    gains, mult = gains_of(sim.program.controller)
+    return {
+        "x0": sim.x0, "robot_ids": sim.noise.ids, "bias": sens._bias, "offset": sens._offset,
+        "reg_phase": sens.reg_phase, "astar_sub": sens.astar_substep, "gains": gains,
+        "mult": mult,
+    }  # fmt: skip
+
+
+def _load_buffers(loads: list[Payload], stages: list[np.ndarray], k_on: list[int],
+                  k_torque: list[int], n: int) -> dict[str, np.ndarray]:  # fmt: skip
+    """The payloads' buffers: parameter stages, first ticks on and of torque, masses, offsets."""
+    mass = [np.broadcast_to(np.asarray(q.mass_kg, float), (n,)) for q in loads]
+    return {
+        "p_stage": np.stack(stages),
+        "load_k_on": np.array(k_on, dtype=np.int64).reshape(-1),
+        "load_k_torque": np.array(k_torque, dtype=np.int64).reshape(-1),
+        "load_mass": np.array(mass).reshape(len(loads), n),
+        "load_offset": np.array([q.offset_m for q in loads], float),
+    }
+
+
+def _push_buffers(pushes: list[Push], n: int) -> dict[str, np.ndarray]:
+    """The pushes' buffers but their fractions of each period: sign, force, height, offset."""
+    return {
+        "push_sign": np.array([1.0 if q.direction == "forward" else -1.0 for q in pushes]),
+        "push_force": np.array(
+            [np.broadcast_to(np.asarray(q.force_N, float), (n,)) for q in pushes]
+        ).reshape(len(pushes), n),
+        "push_height": np.array(
+            [math.nan if q.height_m is None else q.height_m for q in pushes], float
+        ),
+        "push_lateral": np.array([q.lateral_offset_m for q in pushes], float),
+    }
 
 
 #: Buffers passed as C ``int64_t`` / ``uint64_t`` arrays (the rest are doubles).
@@ -514,3 +584,316 @@ def _merge_events(events: np.ndarray, counts: np.ndarray,
             keyed.append((k, 2 if code < 3 else 3, int(robot), Event(t, int(robot), name, detail)))
     keyed.sort(key=lambda item: (item[0], item[1], item[2]))
     return sorted((item[3] for item in keyed), key=lambda ev: (ev.t, ev.robot))
+
+
+#: Events a robot can have in one tick (start, fall, then diverged or on the ground).
+_EVENTS_PER_TICK = 3
+
+
+def _first_tick(t: float, T: float, slack: float) -> int:
+    """The first tick ``k >= 0`` with ``t <= k * T + slack`` (the engine's float test)."""
+    k = max(math.floor((t - slack) / T), 0)
+    while k > 0 and t <= (k - 1) * T + slack:
+        k -= 1
+    while not t <= k * T + slack:
+        k += 1
+    return k
+
+
+class Stepper:
+    """The compiled per-tick step driver: robots advanced tick by tick, inputs given per call.
+
+    The twin's and :class:`geeros.sim.engine.Simulation`'s driver (the batch driver,
+    :func:`run`, runs whole runs): it holds each robot's state between ticks in C
+    structures (``geeros_fast_state``, :data:`geeros.robot.FAST_STATE_FIELDS`) seen here as
+    NumPy views, and each call runs the same phase functions as the batch driver
+    (``sim/_fastloop.c``), so it gives the Python step code's numbers bit for bit.
+
+    Parameters
+    ----------
+    sim : geeros.sim.engine.Simulation
+        A simulation at ``t = 0`` whose configuration :func:`supports` accepts (its
+        set-up: parameters, controller, estimator, sensors' constants; this module never
+        imports the engine).
+
+    Attributes
+    ----------
+    state : numpy.ndarray
+        ``(N,)`` structured view of the robots' C states (fields of
+        :data:`geeros.robot.FAST_STATE_FIELDS`; ``x`` holds 16 doubles, ``n_x`` used).
+    gains, mult : numpy.ndarray
+        ``(N, 6)`` gains (``_fastloop.c``'s order) and ``(N, 4)`` multipliers the next calls
+        use; write them to change the program's multipliers.
+    events : list of Event
+        The program's and the period check's events so far, in the engine's order per tick
+        (payload and push events are the caller's: it knows them).
+
+    Raises
+    ------
+    UnsupportedConfigError
+        If the configuration is not supported (:func:`supports` says why).
+    """
+
+    def __init__(self, sim: Any) -> None:
+        _check_supported(sim)
+        c = sim.config
+        self.config = c
+        self.n, self.n_x = sim.n, sim.n_x
+        self.state_names = tuple(sim.state_names)
+        v_limit = c.actuators.v_limit if c.actuators.limit else None
+        self._cfg = _config(
+            sim, ticks=1, n_push=0, n_load=0, threads=1, n_rec_signals=0, rec_every=1,
+            n_rec_samples=0, n_rec_robots=0, t_disturb=-math.inf,
+            sat_limit=math.inf if v_limit is None else float(v_limit), received_refs=0,
+        )  # fmt: skip
+        self._robot = {k: np.ascontiguousarray(v, dtype=_BUFFER_TYPES.get(k, np.float64))
+                       for k, v in _robot_buffers(sim).items()}  # fmt: skip
+        self.gains, self.mult = self._robot["gains"], self._robot["mult"]
+        self._p0 = np.ascontiguousarray(sim.p0, dtype=np.float64)
+        self._states = (_State * self.n)()
+        self.state = np.ctypeslib.as_array(self._states)
+        self.hist = np.zeros((self.n, int(c.sensors.window) + 1, 2))
+        self._lib = _library()
+        self.reset()
+
+    # -- state ----------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to ``t = 0``: initial states, power-on program, the configuration's
+        pushes and payloads only."""
+        c = self.config
+        self.k = 0
+        self._ticks = 0
+        self._push_key: tuple[int, ...] | None = None
+        self._frac = np.zeros((0, 0))
+        self._arr: _Arrays | None = None
+        self.events: list[Event] = []
+        self.pushes: list[Push] = list(c.pushes)
+        self._loads: list[Payload] = []
+        self._stages = [self._p0]
+        self._k_on: list[int] = []
+        self._k_torque: list[int] = []
+        self._build_load_buffers()
+        for load in sorted(c.payloads, key=lambda q: q.t):  # the engine's order
+            self.add_payload(load)
+        self.hist[...] = 0.0
+        self._lib.geeros_fast_init(ctypes.byref(self._cfg), ctypes.byref(self._now()),
+                                   self._states)  # fmt: skip
+
+    @property
+    def x(self) -> np.ndarray:
+        """The robots' states ``(N, n_x)`` (a view: writing it moves the robots)."""
+        return self.state["x"][:, : self.n_x]
+
+    @property
+    def t(self) -> float:
+        """Time of the next tick, s."""
+        return self.k * self.config.control_dt
+
+    def add_payload(self, load: Payload) -> None:
+        """A payload on every robot from the first tick at or after ``load.t`` (after those
+        already given: the engine puts them on in the order given)."""
+        T = self.config.control_dt
+        self._loads.append(load)
+        self._stages.append(np.ascontiguousarray(load.apply(self._stages[-1])))
+        self._k_on.append(_first_tick(load.t, T, 1e-12))
+        self._k_torque.append(_first_tick(load.t, T, 0.0))
+        self._build_load_buffers()
+
+    def _build_load_buffers(self) -> None:
+        self._arr = None
+        self._load_bufs = {
+            k: np.ascontiguousarray(v, dtype=_BUFFER_TYPES.get(k, np.float64))
+            for k, v in _load_buffers(self._loads, self._stages, self._k_on, self._k_torque,
+                                      self.n).items()
+        }  # fmt: skip
+
+    @property
+    def running(self) -> np.ndarray:
+        """Whether each robot's control is on, ``(N,)`` bool."""
+        return self.state["running"].astype(bool)
+
+    @property
+    def fallen(self) -> np.ndarray:
+        """Whether each robot has fallen (the program's stop or on the ground), ``(N,)``."""
+        return self.state["fallen"].astype(bool) | (self.state["status"] == 1)
+
+    def _now(self) -> _Arrays:
+        """The call's arrays for one tick at :attr:`t` (parameters, sensors' constants)."""
+        return self._arrays(1, 0.0, 0.0)
+
+    def start(self) -> np.ndarray:
+        """The twin's lift of the stopped robots (:meth:`Simulation.start
+        <geeros.sim.engine.Simulation.start>`): each starts at its next tick, one lying on
+        the ground put back upright at rest where it lies. Returns the robots that start.
+
+        Raises
+        ------
+        GeerosInputError
+            When every robot is already running.
+        """
+        stopped = ~self.running
+        if not stopped.any():
+            raise GeerosInputError(
+                _t(
+                    "start refused: control is already running (the program starts only while "
+                    "stopped: after power-on or a fall)"
+                )
+            )
+        mask = np.ascontiguousarray(stopped, dtype=np.int64)
+        arrays = self._now()
+        self._lib.geeros_fast_start(
+            ctypes.byref(self._cfg), ctypes.byref(arrays), self._states, self.hist.ctypes.data,
+            mask.ctypes.data,
+        )  # fmt: skip
+        return stopped
+
+    def place(self, mask: Any, x: Any) -> None:
+        """Robots put down by hand in new states, restarted at once (:meth:`Simulation.place
+        <geeros.sim.engine.Simulation.place>`, whose checks the caller makes).
+
+        Parameters
+        ----------
+        mask : array_like of bool, shape (N,)
+            Which robots.
+        x : array_like, shape (n_x,) or (N, n_x)
+            Their new states (rows outside ``mask`` are not used).
+        """
+        m = np.ascontiguousarray(np.asarray(mask, dtype=bool), dtype=np.int64)
+        xs = np.ascontiguousarray(np.broadcast_to(np.asarray(x, float), (self.n, self.n_x)))
+        self._lib.geeros_fast_place(ctypes.byref(self._cfg), ctypes.byref(self._now()),
+                                    self._states, self.hist.ctypes.data, m.ctypes.data,
+                                    xs.ctypes.data)  # fmt: skip
+
+    def push(self, push: Push) -> None:
+        """A push on every robot (from ``push.t`` on, for ``push.duration_s``)."""
+        self.pushes.append(push)
+
+    # -- ticks ------------------------------------------------------------------------------
+    def _series(self, ticks: int, vxref: Any, xiref: Any) -> None:
+        """This call's set-points and push fractions into the series buffers."""
+        c, T = self.config, self.config.control_dt
+        if self._ticks != ticks:  # new series buffers (and event room) for this length
+            self._ticks = ticks
+            self._vx, self._xi = np.empty(ticks), np.empty(ticks)
+            self._events_buf = np.zeros((self.n, _EVENTS_PER_TICK * ticks, 2), dtype=np.int64)
+            self._arr = None
+        ts = (self.k + np.arange(ticks)) * T  # the engine's t = k * T
+        for buf, given, profile in ((self._vx, vxref, c.speed), (self._xi, xiref, c.yaw_rate)):
+            if given is not None:
+                buf[:] = given
+            elif ticks == 1:  # the scalar call: the same floats as profile_samples
+                buf[0] = profile(self.t)
+            else:
+                buf[:] = profile_samples(profile, ts)
+        # Pushes over by this call's first tick never act again (the engine drops them).
+        if any(q.t + q.duration_s <= ts[0] for q in self.pushes):
+            self.pushes = [q for q in self.pushes if q.t + q.duration_s > ts[0]]
+        key = tuple(map(id, self.pushes))
+        if key != self._push_key or self._frac.shape[1] != ticks:
+            self._push_key = key
+            self._push_bufs = {k: np.ascontiguousarray(v, dtype=np.float64)
+                               for k, v in _push_buffers(self.pushes, self.n).items()}  # fmt: skip
+            self._frac = np.zeros((len(self.pushes), ticks))
+            self._arr = None
+        for j, q in enumerate(self.pushes):
+            self._frac[j] = (np.maximum(np.minimum(ts + T, q.t + q.duration_s)
+                                        - np.maximum(ts, q.t), 0.0) / ((ts + T) - ts))  # fmt: skip
+
+    def _arrays(self, ticks: int, vxref: Any, xiref: Any) -> _Arrays:
+        """The call's arrays: built again only when a buffer changed."""
+        self._series(ticks, vxref, xiref)
+        if self._arr is None:
+            bufs = {**self._robot, **self._load_bufs, **self._push_bufs, "vxref": self._vx,
+                    "xiref": self._xi, "push_frac": self._frac}  # fmt: skip
+            self._bufs = bufs  # kept alive while the C structure points at them
+            self._arr = _Arrays(**{k: v.ctypes.data for k, v in bufs.items()},
+                                events=self._events_buf.ctypes.data,
+                                capacity=self._events_buf.shape[1])  # fmt: skip
+            self._cfg.ticks = ticks
+            self._cfg.n_push = len(self.pushes)
+            self._cfg.n_load = len(self._loads)
+        return self._arr
+
+    def tick_signals(self, out: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The first tick of a :meth:`step` result (``(1, N)`` arrays) as contiguous ``(N,)``
+        arrays (one copy, shared by none of the stepper's buffers).
+
+        Parameters
+        ----------
+        out : dict
+            What :meth:`step` returned.
+        """
+        block = np.stack(list(out.values()))[:, 0, :]  # (signals, N), a new array
+        return dict(zip(out, block, strict=True))
+
+    def _signals(self, out: np.ndarray) -> dict[str, np.ndarray]:
+        names = [*self.state_names, *SIGNALS]
+        return {name: out[..., j] for j, name in enumerate(names)}
+
+    def sense(self, vxref: Any = None, xiref: Any = None,
+              received: bool = False) -> dict[str, np.ndarray]:  # fmt: skip
+        """Measures the coming tick (sensors, start rule, estimator, fall test), once.
+
+        Parameters
+        ----------
+        vxref, xiref : float, optional
+            The tick's set-points (m/s, rad/s), default the configuration's profiles.
+        received : bool
+            The set-points were received (commands, not a profile): a robot that starts at
+            this tick uses 0 (Geeros.py zeroes ``x1``, ``x2`` at each start).
+
+        Returns
+        -------
+        dict
+            ``(N,)`` arrays: the states and the signals of :data:`SIGNALS` this phase
+            gives (``thetames``, ``gyro``, ``omega_RD``, ``omega_RG``, ``vx_meas``,
+            ``xi_meas``, ``theta_est``, ``dt2``, ``vxref``, ``xiref``, ``running``; the
+            others are those of the previous tick).
+        """
+        self._cfg.received_refs = int(received)
+        arrays = self._arrays(1, vxref, xiref)
+        out = np.empty((self.n, self.n_x + len(SIGNALS)))
+        self._lib.geeros_fast_sense(ctypes.byref(self._cfg), ctypes.byref(arrays), self._states,
+                                    self.hist.ctypes.data, out.ctypes.data)  # fmt: skip
+        return self._signals(out)
+
+    def step(self, ticks: int = 1, vxref: Any = None, xiref: Any = None, u: Any = None,
+             received: bool = False) -> dict[str, np.ndarray]:  # fmt: skip
+        """Advances every robot ``ticks`` control periods.
+
+        Parameters
+        ----------
+        ticks : int
+            Periods to run.
+        vxref, xiref : float or array_like of shape (ticks,), optional
+            The set-points of each tick (m/s; rad/s, > 0 turning left), default the
+            configuration's profiles.
+        u : array_like of shape (ticks, N, 2), optional
+            External voltages ``[V_RD, V_RG]`` of each tick (the program's law bypassed,
+            :meth:`geeros.sim.engine.Simulation.step`); ``None``: the program's law.
+        received : bool
+            The set-points were received (see :meth:`sense`).
+
+        Returns
+        -------
+        dict
+            ``(ticks, N)`` arrays: each tick's states (at its start) and :data:`SIGNALS`.
+        """
+        self._cfg.received_refs = int(received)
+        arrays = self._arrays(ticks, vxref, xiref)
+        V = None if u is None else np.ascontiguousarray(
+            np.broadcast_to(np.asarray(u, float), (ticks, self.n, 2)))  # fmt: skip
+        out = np.empty((ticks, self.n, self.n_x + len(SIGNALS)))
+        k0 = self.k
+        rc = self._lib.geeros_fast_step(
+            ctypes.byref(self._cfg), ctypes.byref(arrays), self._states, self.hist.ctypes.data,
+            ticks, None if V is None else V.ctypes.data, out.ctypes.data,
+        )  # fmt: skip
+        if rc != 0:
+            raise MemoryError("the compiled engine could not get memory")
+        self.k = k0 + ticks
+        counts = self.state["n_events"]
+        if counts.any():
+            self.events += _merge_events(self._events_buf, counts.copy(), [],
+                                         self.config.control_dt)  # fmt: skip
+        return self._signals(out)
