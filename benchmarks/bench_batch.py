@@ -92,7 +92,13 @@ def engine_rate(robots: int, duration: float, ideal: bool, threads: int,
     x0 = np.zeros(8)
     x0[4] = 0.05
     if ideal:
-        c = SimConfig(controller="lqr", sensors=SensorConfig(ideal=True), x0=x0,
+        # The LQR designed once, outside the timing (as a study's base does, and as the limit
+        # kernel's gains are computed offline): ~0.1 s of python-control per simulate call.
+        from geeros.control.controllers import make_controller
+        from geeros.params import preset
+
+        lqr = make_controller("lqr", preset("document"), control_dt=0.01)
+        c = SimConfig(controller=lqr, sensors=SensorConfig(ideal=True), x0=x0,
                       duration=duration, n=robots, equations=equations)  # fmt: skip
     else:
         c = SimConfig(x0=x0, duration=duration, n=robots, seed=1, equations=equations)

@@ -364,97 +364,10 @@ def test_lockstep_blocks_do_not_change_a_robot(monkeypatch, sensors):
     assert reversed_.status.tolist() == one.status[rev].tolist()
 
 
-# The block kernels of the contract (model/_kernels.c, GEEROS_HAVE_RK4_BLOCK), written here
-# lane by lane on the scalar functions with the parameters as coefficients: a stand-in that
-# checks the batch driver's use of their structure-of-arrays layout (x, u, w, coef, out:
-# element i of lane j at [i * 8 + j]; per-lane coefficients) whatever the generated ones.
-BLOCK_STUB = """
-#define GEEROS_BLOCK 8
-#define GEEROS_HAVE_RK4_BLOCK 1
-#define STUB_NP {n_p}
-#define GEEROS_RIGID_NCOEF STUB_NP
-#define GEEROS_INDUCTANCE_NCOEF STUB_NP
-#define GEEROS_SEED_RIGID_NCOEF STUB_NP
-#define GEEROS_SEED_INDUCTANCE_NCOEF STUB_NP
-typedef void (*stub_rhs)(const double *, const double *, const double *, const double *,
-                         double *);
-static void stub_rhs_block(stub_rhs f, int nx, const double *x, const double *u,
-                           const double *w, const double *coef, double *out) {{
-    for (int j = 0; j < 8; ++j) {{
-        double xl[16], ul[2], wl[3], pl[STUB_NP], o[16];
-        for (int i = 0; i < nx; ++i) xl[i] = x[i * 8 + j];
-        for (int i = 0; i < 2; ++i) ul[i] = u[i * 8 + j];
-        for (int i = 0; i < 3; ++i) wl[i] = w[i * 8 + j];
-        for (int i = 0; i < STUB_NP; ++i) pl[i] = coef[i * 8 + j];
-        f(xl, ul, wl, pl, o);
-        for (int i = 0; i < nx; ++i) out[i * 8 + j] = o[i];
-    }}
-}}
-static void stub_rk4_block(stub_rhs f, int nx, int64_t nsteps, double h, double *x,
-                           const double *u, const double *w, const double *coef) {{
-    double k1[128], k2[128], k3[128], k4[128], xt[128];
-    for (int64_t s = 0; s < nsteps; ++s) {{
-        stub_rhs_block(f, nx, x, u, w, coef, k1);
-        for (int i = 0; i < nx * 8; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-        stub_rhs_block(f, nx, xt, u, w, coef, k2);
-        for (int i = 0; i < nx * 8; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-        stub_rhs_block(f, nx, xt, u, w, coef, k3);
-        for (int i = 0; i < nx * 8; ++i) xt[i] = x[i] + h * k3[i];
-        stub_rhs_block(f, nx, xt, u, w, coef, k4);
-        for (int i = 0; i < nx * 8; ++i)
-            x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }}
-}}
-#define STUB(NAME, NX)                                                                     \\
-    void geeros_##NAME##_coef(const double *p, double *coef) {{                             \\
-        for (int i = 0; i < STUB_NP; ++i) coef[i] = p[i];                                   \\
-    }}                                                                                      \\
-    void geeros_##NAME##_rhs_block(const double *x, const double *u, const double *w,       \\
-                                   const double *coef, double *out) {{                      \\
-        stub_rhs_block(geeros_##NAME##_rhs, NX, x, u, w, coef, out);                        \\
-    }}                                                                                      \\
-    void geeros_##NAME##_rk4_block(int64_t nsteps, double h, double *x, const double *u,    \\
-                                   const double *w, const double *coef) {{                  \\
-        stub_rk4_block(geeros_##NAME##_rhs, NX, nsteps, h, x, u, w, coef);                  \\
-    }}
-STUB(rigid, 8)
-STUB(inductance, 10)
-STUB(seed_rigid, 8)
-STUB(seed_inductance, 10)
-void geeros_imu_block(const double *x, const double *dx, const double *g,
-                      const double *height, double *out) {{
-    for (int j = 0; j < 8; ++j) {{
-        double xl[16], dxl[16], pl[STUB_NP] = {{0}}, o[5];
-        for (int i = 0; i < 8; ++i) xl[i] = x[i * 8 + j], dxl[i] = dx[i * 8 + j];
-        pl[{i_g}] = g[j];
-        geeros_imu(xl, dxl, pl, &height[j], o);
-        for (int i = 0; i < 5; ++i) out[i * 8 + j] = o[i];
-    }}
-}}
-"""
-
-
-def test_the_batch_driver_through_block_kernels(tmp_path, monkeypatch):
-    # The loop built against kernels that have the contract's block functions (the stand-in
-    # above): the same numbers as the Python engine, substeps or not, with jitter, payloads
-    # (coefficients recomputed when a lane's stage changes) and a partial last block.
-    from geeros.model import ckernels
-    from geeros.params import PARAMETER_NAMES
-    from geeros.sim import noise
-
-    (tmp_path / "model").mkdir()
-    (tmp_path / "sim").mkdir()
-    stub = BLOCK_STUB.format(n_p=len(PARAMETER_NAMES), i_g=PARAMETER_NAMES.index("g"))
-    kernels = tmp_path / "model" / "_kernels.c"
-    kernels.write_text(ckernels.SOURCE.read_text() + stub)
-    for src in (fast.SOURCE, fast.HEADER, noise.HEADER):
-        (tmp_path / "sim" / src.name).write_text(src.read_text())
-    source = tmp_path / "sim" / fast.SOURCE.name
-    lib = fast._load((source,), "geeros-fastloop-blockstub",
-                     (tmp_path / "sim" / fast.HEADER.name, tmp_path / "sim" / noise.HEADER.name,
-                      kernels))  # fmt: skip
-    assert lib is not None
-    monkeypatch.setattr(fast, "_library", lambda: lib)
+def test_the_batch_driver_through_block_kernels():
+    # The period integrated by the block kernels (coefficients per lane): the same numbers
+    # as the Python engine, substeps or not, with jitter, payloads (coefficients recomputed
+    # when a lane's stage changes), a partial last block, and the seed's inductance kernel.
     load = Payload(0.2, 0.3, 0.1, 0.01)
     for sensors in (SensorConfig(), WHOLE_PERIOD, SensorConfig(ideal=True)):
         assert_same(SimConfig(n=11, duration=0.5, params=batch_params() * 3 + batch_params()[:2],

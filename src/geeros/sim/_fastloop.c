@@ -30,47 +30,18 @@
 #include "_philox.h"
 
 /* Generated kernels (model/_kernels.c): the exact model and the seed's equations, in this
-   translation unit so that the RK4 below inlines the right-hand side: the parameter-only
-   sub-expressions (and the -fno-math-errno pow calls on parameters) are then computed once
-   per call instead of four times per step. The same operations in the same order as the
-   kernels' rk4_batch, so the same numbers as the library the Python engine calls. */
+   translation unit so that they inline. The period is integrated for a block of robots by
+   their block functions (geeros_KERNEL_rk4_block: coefficients per lane, vectorised across
+   lanes); the scalar right-hand side serves the sensors' per-robot IMU reading. Every lane
+   gives the same numbers as the scalar kernels the Python engine calls (the kernels'
+   contract, tests/test_kernel_block.py). */
 #include "../model/_kernels.c"
 
 typedef void (*loop_rhs_fn)(const double *, const double *, const double *, const double *,
                             double *);
-typedef void (*loop_rk4_fn)(int64_t, double, double *, const double *, const double *,
-                            const double *);
-#if defined(__GNUC__)
-#define GEEROS_FLATTEN __attribute__((flatten))
-#else
-#define GEEROS_FLATTEN
-#endif
-/* One robot, nsteps RK4 steps of h with inputs held: rk4_batch's arithmetic, rhs inlined. */
-#define GEEROS_LOOP_RK4(NAME, RHS, NX)                                                     \
-    static GEEROS_FLATTEN void NAME(int64_t nsteps, double h, double *xr, const double *ur, \
-                                    const double *wr, const double *pr) {                   \
-        double k1[NX], k2[NX], k3[NX], k4[NX], xt[NX];                                      \
-        for (int64_t s = 0; s < nsteps; ++s) {                                              \
-            RHS(xr, ur, wr, pr, k1);                                                        \
-            for (int i = 0; i < NX; ++i) xt[i] = xr[i] + 0.5 * h * k1[i];                   \
-            RHS(xt, ur, wr, pr, k2);                                                        \
-            for (int i = 0; i < NX; ++i) xt[i] = xr[i] + 0.5 * h * k2[i];                   \
-            RHS(xt, ur, wr, pr, k3);                                                        \
-            for (int i = 0; i < NX; ++i) xt[i] = xr[i] + h * k3[i];                         \
-            RHS(xt, ur, wr, pr, k4);                                                        \
-            for (int i = 0; i < NX; ++i)                                                    \
-                xr[i] = xr[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);    \
-        }                                                                                   \
-    }
-GEEROS_LOOP_RK4(loop_rigid_rk4, geeros_rigid_rhs, 8)
-GEEROS_LOOP_RK4(loop_inductance_rk4, geeros_inductance_rhs, 10)
-GEEROS_LOOP_RK4(loop_seed_rigid_rk4, geeros_seed_rigid_rhs, 8)
-GEEROS_LOOP_RK4(loop_seed_inductance_rk4, geeros_seed_inductance_rhs, 10)
 /* Indexed by 2 * equations + variant. */
 static const loop_rhs_fn RHS[4] = {geeros_rigid_rhs, geeros_inductance_rhs,
                                    geeros_seed_rigid_rhs, geeros_seed_inductance_rhs};
-static const loop_rk4_fn RK4[4] = {loop_rigid_rk4, loop_inductance_rk4, loop_seed_rigid_rk4,
-                                   loop_seed_inductance_rk4};
 
 /* geeros_fast_config and geeros_fast_arrays, generated from geeros.robot (the ctypes
    mirror in geeros.sim.fast is built from the same description). */
@@ -556,12 +527,11 @@ static void phase_check(const geeros_fast_config *c, const geeros_fast_arrays *A
    lane bit-identical to the scalar functions on that robot alone). Lanes past the block's
    robots (pads) copy its last robot; their results are never read back. */
 
-#ifndef GEEROS_BLOCK
-#define GEEROS_BLOCK 8
+#ifndef GEEROS_HAVE_RK4_BLOCK
+#error "model/_kernels.c lacks the block kernels: regenerate it (python -m geeros.codegen)"
 #endif
 #define B GEEROS_BLOCK
 
-#ifdef GEEROS_HAVE_RK4_BLOCK
 typedef void (*block_coef_fn)(const double *, double *);
 typedef void (*block_rhs_fn)(const double *, const double *, const double *, const double *,
                              double *);
@@ -578,7 +548,6 @@ static const block_rk4_fn RK4_B[4] = {geeros_rigid_rk4_block, geeros_inductance_
 #define BLOCK_NCOEF_MAX1 (GEEROS_RIGID_NCOEF > GEEROS_INDUCTANCE_NCOEF ? GEEROS_RIGID_NCOEF : GEEROS_INDUCTANCE_NCOEF)
 #define BLOCK_NCOEF_MAX2 (GEEROS_SEED_RIGID_NCOEF > GEEROS_SEED_INDUCTANCE_NCOEF ? GEEROS_SEED_RIGID_NCOEF : GEEROS_SEED_INDUCTANCE_NCOEF)
 #define BLOCK_NCOEF (BLOCK_NCOEF_MAX1 > BLOCK_NCOEF_MAX2 ? BLOCK_NCOEF_MAX1 : BLOCK_NCOEF_MAX2)
-#endif
 
 /* The SoA buffers of one block and, per lane, which robot and parameter stage it holds. */
 typedef struct {
@@ -587,17 +556,13 @@ typedef struct {
     const double *p[B]; /* each lane's parameters (p_stage row) */
     int64_t split[B];
     int nb; /* lanes holding robots (the others are pads) */
-#ifdef GEEROS_HAVE_RK4_BLOCK
     double coef[BLOCK_NCOEF * B];
     int64_t coef_robot[B], coef_stage[B]; /* coef's lane j holds this robot's stage */
-#endif
 } block_buf;
 
 static void block_init(block_buf *bb) {
     memset(bb, 0, sizeof(*bb));
-#ifdef GEEROS_HAVE_RK4_BLOCK
     for (int j = 0; j < B; ++j) bb->coef_robot[j] = bb->coef_stage[j] = -1;
-#endif
 }
 
 /* Lane j's copy of x (nx) into the SoA buffer xs, and back. */
@@ -612,43 +577,14 @@ static void lane_get(const double *xs, int j, double *x, int64_t nx) {
 static void block_rk4(const geeros_fast_config *c, block_buf *bb, int64_t nsteps,
                       const double *us) {
     if (nsteps <= 0) return;
-#ifdef GEEROS_HAVE_RK4_BLOCK
     RK4_B[2 * c->equations + c->variant](nsteps, c->h, bb->x, us, bb->w, bb->coef);
-#else
-    /* Fallback without the block kernels: the scalar RK4 lane by lane, the same numbers
-       (pads skipped: nothing is gained by computing them here). */
-    const loop_rk4_fn rk4 = RK4[2 * c->equations + c->variant];
-    const int64_t nx = c->nx;
-    for (int j = 0; j < bb->nb; ++j) {
-        double xl[16], ul[2], wl[3];
-        lane_get(bb->x, j, xl, nx);
-        lane_get(us, j, ul, 2);
-        lane_get(bb->w, j, wl, 3);
-        rk4(nsteps, c->h, xl, ul, wl, bb->p[j]);
-        lane_put(bb->x, j, xl, nx);
-    }
-#endif
 }
 
 /* The body's IMU kinematics of every lane at the state bb->x, inputs us (geeros_imu of the
    right-hand side), into bb->imu. */
 static void block_imu(const geeros_fast_config *c, block_buf *bb, const double *us) {
-#ifdef GEEROS_HAVE_RK4_BLOCK
     RHS_B[2 * c->equations + c->variant](bb->x, us, bb->w, bb->coef, bb->dx);
     geeros_imu_block(bb->x, bb->dx, bb->g, bb->height, bb->imu);
-#else
-    const loop_rhs_fn rhs = RHS[2 * c->equations + c->variant];
-    const int64_t nx = c->nx;
-    for (int j = 0; j < bb->nb; ++j) {
-        double xl[16], ul[2], wl[3], dxl[16], out[5];
-        lane_get(bb->x, j, xl, nx);
-        lane_get(us, j, ul, 2);
-        lane_get(bb->w, j, wl, 3);
-        rhs(xl, ul, wl, bb->p[j], dxl);
-        geeros_imu(xl, dxl, bb->p[j], &bb->height[j], out);
-        lane_put(bb->imu, j, out, 5);
-    }
-#endif
 }
 
 /* Loads lane j of the block with robot r's period: state, voltages, forces, parameters,
@@ -664,7 +600,6 @@ static void lane_load(const geeros_fast_config *c, const geeros_fast_arrays *A, 
     bb->p[j] = p;
     bb->g[j] = p[c->i_g];
     bb->height[j] = c->fixed_h_imu ? c->h_imu : p[c->i_a];
-#ifdef GEEROS_HAVE_RK4_BLOCK
     if (bb->coef_robot[j] != r || bb->coef_stage[j] != S->stage) {
         double coef[BLOCK_NCOEF];
         COEF_B[2 * c->equations + c->variant](p, coef);
@@ -672,7 +607,6 @@ static void lane_load(const geeros_fast_config *c, const geeros_fast_arrays *A, 
         bb->coef_robot[j] = r;
         bb->coef_stage[j] = S->stage;
     }
-#endif
     int64_t split = 0;
     if (c->delay != 0.0 || c->jitter) {
         /* np.clip(np.rint(lat / h), 0, nsub) */
@@ -696,13 +630,11 @@ static void lane_copy(const geeros_fast_config *c, block_buf *bb, int j, int fro
     bb->p[j] = bb->p[from];
     bb->g[j] = bb->g[from];
     bb->height[j] = bb->height[from];
-#ifdef GEEROS_HAVE_RK4_BLOCK
     if (bb->coef_robot[j] != bb->coef_robot[from] || bb->coef_stage[j] != bb->coef_stage[from]) {
         for (int64_t i = 0; i < BLOCK_NCOEF; ++i) bb->coef[i * B + j] = bb->coef[i * B + from];
         bb->coef_robot[j] = bb->coef_robot[from];
         bb->coef_stage[j] = bb->coef_stage[from];
     }
-#endif
     bb->split[j] = bb->split[from];
 }
 
