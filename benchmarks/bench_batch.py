@@ -13,6 +13,9 @@ Prints, measured in one run on this machine (no asserts: the numbers are the res
   law, encoders, IMU timing, noise); the same on one thread (the per-robot path of the
   previous version ran robots one after another on one core, with the noise drawn in
   Python and every signal kept: 2.2-2.8 M robot-steps/s, 2.4-3.5 % of the limit, issue 11);
+  the batch driver runs blocks of 8 robots in lockstep, the period through the block kernels;
+* the Python step code (``simulate(fast=False)``, the oracle: 50 robots x 1 s), the path the
+  twin and ``Simulation`` stepped before the compiled step driver;
 * the study runner (``geeros study``, local processes on every core) at full fidelity;
 * numba's ``prange`` loop ``../shared/bench/numba_batch.py``, only if numba is importable;
 * the projected time and peak memory of 1,000,000 robots x 10 s through the study runner,
@@ -83,7 +86,7 @@ def numba_baseline(bench_dir: Path, robots: int, threads: int) -> float | None:
 
 
 def engine_rate(robots: int, duration: float, ideal: bool, threads: int,
-                equations: str = "exact") -> float:  # fmt: skip
+                equations: str = "exact", fast: bool = True) -> float:  # fmt: skip
     """M robot-steps/s of one ``simulate`` batch (one process, the compiled engine)."""
     from geeros.sim.engine import SimConfig, simulate
     from geeros.sim.result import Record
@@ -105,9 +108,9 @@ def engine_rate(robots: int, duration: float, ideal: bool, threads: int,
     c = c.with_overrides(record=Record(signals=()))  # metrics only, as a study
     os.environ["GEEROS_THREADS"] = str(threads)
     try:
-        simulate(c.with_overrides(n=2, duration=0.1))  # compile and warm up
+        simulate(c.with_overrides(n=2, duration=0.1), fast=fast)  # compile and warm up
         t0 = time.perf_counter()
-        simulate(c)
+        simulate(c, fast=fast)
         wall = time.perf_counter() - t0
     finally:
         del os.environ["GEEROS_THREADS"]
@@ -193,6 +196,8 @@ def main() -> None:
     full = engine_rate(args.robots, args.duration, ideal=False, threads=cores)
     ideal_1 = engine_rate(args.robots // 2, args.duration, ideal=True, threads=1)
     full_1 = engine_rate(args.robots // 2, args.duration, ideal=False, threads=1)
+    # The Python step code (the engine's oracle; before issue 11 the twin's only path).
+    oracle = engine_rate(50, 1.0, ideal=False, threads=1, fast=False)
     limit_after = limit_kernel(args.bench_dir, 20000, cores)
     if limit and limit_after:
         print(f"limit kernel before / after our runs: {limit:.1f} / {limit_after:.1f} M/s")
@@ -206,6 +211,7 @@ def main() -> None:
             (f"simulate(), full program + realistic sensors, {cores} threads", full),
             ("simulate(), ideal sensors + LQR, 1 thread", ideal_1),
             ("simulate(), full program + realistic sensors, 1 thread", full_1),
+            ("simulate(fast=False), full program, the Python step code", oracle),
             (f"geeros study, full fidelity, {cores} processes", study),
             ("numba prange (numba_batch.py)", numba)]  # fmt: skip
     print(f"{'path':<58} {'M robot-steps/s':>16} {'/ limit':>9}")
