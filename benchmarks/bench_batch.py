@@ -19,12 +19,13 @@ Prints, measured in one run on this machine (no asserts: the numbers are the res
 * the study runner (``geeros study``, local processes on every core) at full fidelity;
 * numba's ``prange`` loop ``../shared/bench/numba_batch.py``, only if numba is importable;
 * the projected time and peak memory of 1,000,000 robots x 10 s through the study runner,
-  from the measured rate and the peak RSS of one chunk's worker.
+  from the measured rate and the peak RSS of one chunk's worker; with ``--million`` the
+  real study, ``geeros study`` on 1,000,000 robots, timed, its process tree's memory sampled.
 
 Robot-steps are 1 ms physics steps of one robot. Usage::
 
     .venv/bin/python benchmarks/bench_batch.py [--robots 2000] [--study-robots 20000]
-        [--chunk 1000] [--bench-dir DIR]
+        [--chunk 1000] [--bench-dir DIR] [--million [N]]
 """
 
 from __future__ import annotations
@@ -176,6 +177,44 @@ def chunk_peak_rss_mb(chunk: int, duration: float) -> tuple[float, float]:
     return peak, before
 
 
+def tree_rss_mb(pid: int) -> float:
+    """Resident memory (MB) of process ``pid`` and all its descendants, from /proc."""
+    total, todo = 0.0, [pid]
+    while todo:
+        q = todo.pop()
+        try:
+            for line in Path(f"/proc/{q}/status").read_text().splitlines():
+                if line.startswith("VmRSS:"):
+                    total += float(line.split()[1]) / 1024
+            for task in Path(f"/proc/{q}/task").iterdir():
+                todo += [int(c) for c in (task / "children").read_text().split()]
+        except OSError:  # the process ended meanwhile
+            continue
+    return total
+
+
+def million_study(robots: int, duration: float, chunk: int) -> None:
+    """Runs ``geeros study`` on ``robots`` robots (the study above) as a user would, and
+    prints its wall time and the peak resident memory of its process tree (sampled at 5 Hz)."""
+    text = textwrap.dedent(STUDY.format(duration=duration, robots=robots))
+    text = text.replace("seed = 1", f"seed = 1\nchunk = {chunk}")
+    with tempfile.TemporaryDirectory(prefix="geeros-bench-million-") as tmp:
+        study = Path(tmp) / "million.toml"
+        study.write_text(text, encoding="utf-8")
+        exe = Path(sys.executable).with_name("geeros")
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([str(exe), "study", str(study), "--out", str(Path(tmp) / "out"),
+                                 "--no-progress"], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)  # fmt: skip
+        peak = 0.0
+        while proc.poll() is None:
+            peak = max(peak, tree_rss_mb(proc.pid))
+            time.sleep(0.2)
+        wall = time.perf_counter() - t0
+    print(f"geeros study, {robots:,} robots x {duration:g} s (chunks of {chunk}), measured: "
+          f"{wall / 60:.1f} min, peak memory {peak:.0f} MB (exit {proc.returncode})")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=2000, help="robots per measured batch")
@@ -183,6 +222,9 @@ def main() -> None:
     ap.add_argument("--chunk", type=int, default=1000, help="study chunk size")
     ap.add_argument("--study-robots", type=int, default=20000, help="robots of the study run")
     ap.add_argument("--bench-dir", type=Path, default=BENCH_DIR)
+    ap.add_argument("--million", type=int, nargs="?", const=1_000_000, default=0,
+                    metavar="N", help="also run a real study of N robots (default 1,000,000: "
+                    "about 6 min here) and print its wall time and peak memory")  # fmt: skip
     args = ap.parse_args()
     cores = os.cpu_count() or 1
     steps = args.duration / 0.001
@@ -235,6 +277,8 @@ def main() -> None:
     print(f"projected 1,000,000 robots x {args.duration:g} s: {t_proj / 60:.1f} min on "
           f"{cores} cores; peak memory ~{cores * peak + main_mb:.0f} MB "
           f"({cores} workers x {peak:.0f} MB + main {main_mb:.0f} MB)")  # fmt: skip
+    if args.million:
+        million_study(args.million, args.duration, 5000)
     print(
         "targets (issue 11): ideal >= 50 % of the limit, full >= 20 %, 1e6 x 10 s in "
         "< 15 min and < 2 GB"
