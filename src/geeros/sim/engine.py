@@ -42,7 +42,7 @@ RK4; custom Python controllers, the Kalman filter and the adaptive solver stay h
 Why C: the Python path spends ~300 us of interpreter and NumPy overhead per 10 ms tick
 (the sensors see every 1 ms physics step: the IMU's filter, the A-Star's clock), so a 10 s
 run takes ~320 ms, ~5x faster than python-control's ``input_output_response`` of the
-same loop (~1.5 s); compiled, it takes ~5 ms, ~320x
+same loop (~1.5 s); compiled, it takes ~4 ms, 350-420x
 (``python benchmarks/bench_closed_loop.py``). ``tests/test_sim_fast.py`` checks that both
 paths give the same signals bit for bit, and the same events, status and metrics.
 
