@@ -442,6 +442,22 @@ class _LanePrinter(C99CodePrinter):
         return str(super()._print_Pow(expr))
 
 
+def _body_c(printer: C99CodePrinter, angles: list[tuple[sp.Symbol, sp.Symbol, sp.Symbol]],
+            outs: list[sp.Expr], target: str) -> list[str]:  # fmt: skip
+    """A kernel's body: one geeros_sincos per angle, the CSE, each output into ``target``
+    (a template of ``k``, e.g. ``"out[{k}]"``)."""
+    lines = []
+    for a, sn, cn in angles:
+        lines.append(f"    double {sn}, {cn};")
+        lines.append(f"    geeros_sincos({a}, &{sn}, &{cn});")
+    repl, reduced = _cse(outs)
+    for sym, expr in repl:
+        lines.append(f"    const double {sym} = {printer.doprint(expr)};")
+    for k, expr in enumerate(reduced):
+        lines.append(f"    {target.format(k=k)} = {printer.doprint(expr)};")
+    return lines
+
+
 def _plain_c(name: str, groups: list[tuple[str, tuple[sp.Symbol, ...]]],
              outputs: list[sp.Expr]) -> list[str]:  # fmt: skip
     """A one-robot kernel printed as it is (CSE), its sines and cosines by geeros_sincos."""
@@ -454,14 +470,7 @@ def _plain_c(name: str, groups: list[tuple[str, tuple[sp.Symbol, ...]]],
         for k, sym in enumerate(syms):
             if sym in used:
                 out.append(f"    const double {sym} = {g}[{k}];")
-    for a, sn, cn in angles:
-        out.append(f"    double {sn}, {cn};")
-        out.append(f"    geeros_sincos({a}, &{sn}, &{cn});")
-    repl, reduced = _cse(outs)
-    for sym, expr in repl:
-        out.append(f"    const double {sym} = {printer.doprint(expr)};")
-    for k, expr in enumerate(reduced):
-        out.append(f"    out[{k}] = {printer.doprint(expr)};")
+    out += _body_c(printer, angles, outs, "out[{k}]")
     out.append("}")
     out.append("")
     return out
@@ -486,14 +495,7 @@ def _imu_c(groups: list[tuple[str, tuple[sp.Symbol, ...]]], outputs: list[sp.Exp
         for k, sym in enumerate(syms):
             if sym in used:
                 out.append(f"    const double {sym} = {grp}[{k} * s];")
-    for a, sn, cn in angles:
-        out.append(f"    double {sn}, {cn};")
-        out.append(f"    geeros_sincos({a}, &{sn}, &{cn});")
-    repl, reduced = _cse(outs)
-    for sym, expr in repl:
-        out.append(f"    const double {sym} = {printer.doprint(expr)};")
-    for k, expr in enumerate(reduced):
-        out.append(f"    out[{k} * s] = {printer.doprint(expr)};")
+    out += _body_c(printer, angles, outs, "out[{k} * s]")
     out.append("}")
     ig = s.PARAM_SYMBOLS.index(g_sym)
     out.append(_IMU_DRIVERS_C.replace("@G@", str(ig)))

@@ -638,6 +638,16 @@ static void lane_copy(const geeros_fast_config *c, block_buf *bb, int j, int fro
     bb->split[j] = bb->split[from];
 }
 
+/* Each lane's voltages of physics step s (1..nsub) into bb->uj: the previous command up to
+   its latency split, the new one after. */
+static void step_inputs(block_buf *bb, int64_t s) {
+    for (int j = 0; j < B; ++j) {
+        const int old = s <= bb->split[j];
+        bb->uj[j] = old ? bb->u[j] : bb->ua[j];
+        bb->uj[B + j] = old ? bb->u[B + j] : bb->ua[B + j];
+    }
+}
+
 /* One period of the nb robots rs[0..nb) (Simulation._integrate, _integrate_substeps), then
    their end-of-period check. hist: each robot's encoder window (unused here). */
 static void block_integrate(const geeros_fast_config *c, const geeros_fast_arrays *A,
@@ -653,11 +663,7 @@ static void block_integrate(const geeros_fast_config *c, const geeros_fast_array
            1 kHz and its latch, A-Star). Frozen lanes do not move: restored after each step. */
         const int need_imu = c->imu_timed && c->accel_contam;
         for (int64_t s = 1; s <= nsub; ++s) {
-            for (int j = 0; j < B; ++j) {
-                const int old = s <= bb->split[j];
-                bb->uj[j] = old ? bb->u[j] : bb->ua[j];
-                bb->uj[B + j] = old ? bb->u[B + j] : bb->ua[B + j];
-            }
+            step_inputs(bb, s);
             block_rk4(c, bb, 1, bb->uj);
             for (int j = 0; j < nb; ++j)
                 if (S[j]->frozen) lane_put(bb->x, j, S[j]->x, nx);
@@ -709,11 +715,7 @@ static void block_integrate(const geeros_fast_config *c, const geeros_fast_array
         /* lanes split the period differently (jitter): one step at a time, each lane's
            voltages of that step; s steps then nsub - s are the same numbers */
         for (int64_t s = 1; s <= nsub; ++s) {
-            for (int j = 0; j < B; ++j) {
-                const int old = s <= bb->split[j];
-                bb->uj[j] = old ? bb->u[j] : bb->ua[j];
-                bb->uj[B + j] = old ? bb->u[B + j] : bb->ua[B + j];
-            }
+            step_inputs(bb, s);
             block_rk4(c, bb, 1, bb->uj);
         }
     }

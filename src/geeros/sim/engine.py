@@ -803,11 +803,16 @@ class Simulation:
             self._stepper.mult[...] = fastloop.gains_of(self.program.controller)[1]
 
     # -- one period ----------------------------------------------------------------------
-    def _references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def _set_points(self, t: float) -> tuple[float, float]:
+        """Speed and yaw-rate set-points at ``t``: the commands, else the profiles."""
         if self._commands is not None:
             v, xi = self._commands.references(t)
         else:
             v, xi = self.config.speed(t), self.config.yaw_rate(t)
+        return float(v), float(xi)
+
+    def _references(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        v, xi = self._set_points(t)
         return np.full(self.n, v), np.full(self.n, xi)
 
     def external_voltages(self, u: Any) -> np.ndarray:
@@ -924,12 +929,8 @@ class Simulation:
         x = self.x
         if self._stepper is not None:  # the compiled driver measures the tick
             self._drop_finished_pushes(t + T)
-            if self._commands is not None:
-                v, xi = self._commands.references(t)
-            else:
-                v, xi = c.speed(t), c.yaw_rate(t)
-            return {"t": t, "vxref": float(v), "xiref": float(xi),
-                    "received": self._commands is not None}  # fmt: skip
+            v, xi = self._set_points(t)
+            return {"t": t, "vxref": v, "xiref": xi, "received": self._commands is not None}
         w = disturbance_forces(self._pushes, self._payloads_on, t, t + T, x[:, IX.theta], self.p)
         self._drop_finished_pushes(t + T)
         w_arr = np.zeros((n, 3)) if w is None else w

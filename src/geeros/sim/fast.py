@@ -351,12 +351,10 @@ def run(sim: Any, progress: Callable[[float], None] | None = None,
     k_on, k_torque = [], []
     for load in loads:
         stages.append(load.apply(stages[-1]))
-        k_on.append(_first(load.t <= ts + 1e-12, K))
-        k_torque.append(_first(load.t <= ts, K))
-    # Pushes: fraction of each period [t, t + T] covered (Push.overlap, vectorised).
+        k_on.append(min(_first_tick(load.t, T, 1e-12), K))
+        k_torque.append(min(_first_tick(load.t, T, 0.0), K))
     pushes = list(c.pushes)
-    frac = [np.maximum(np.minimum(ts + T, q.t + q.duration_s) - np.maximum(ts, q.t), 0.0)
-            / ((ts + T) - ts) for q in pushes]  # fmt: skip
+    frac = [_push_fraction(q, ts, T) for q in pushes]
     disturbed = _disturbance_events(loads, k_on, pushes, frac, N, T, K)
     # Recording: chosen signals (states then SIGNALS), robots, every rec_every ticks.
     names = [*sim.state_names, *SIGNALS]
@@ -540,12 +538,6 @@ def _initial_capacity(n: int) -> int:
     return 8
 
 
-def _first(mask: np.ndarray, default: int) -> int:
-    """Index of the first true element of ``mask``, else ``default``."""
-    hits = np.flatnonzero(mask)
-    return int(hits[0]) if hits.size else default
-
-
 def _disturbance_events(loads: list[Payload], k_on: list[int], pushes: list[Push],
                         frac: list[np.ndarray], n: int, T: float, ticks: int
                         ) -> list[tuple[int, int, int, Event]]:  # fmt: skip
@@ -588,6 +580,13 @@ def _merge_events(events: np.ndarray, counts: np.ndarray,
 
 #: Events a robot can have in one tick (start, fall, then diverged or on the ground).
 _EVENTS_PER_TICK = 3
+
+
+def _push_fraction(push: Push, ts: np.ndarray, T: float) -> np.ndarray:
+    """The fraction of each period ``[t, t + T]`` (``t`` in ``ts``) the push covers:
+    :meth:`Push.overlap <geeros.sim.disturbances.Push.overlap>` vectorised, the same floats."""
+    return (np.maximum(np.minimum(ts + T, push.t + push.duration_s) - np.maximum(ts, push.t),
+                       0.0) / ((ts + T) - ts))  # fmt: skip
 
 
 def _first_tick(t: float, T: float, slack: float) -> int:
@@ -796,8 +795,7 @@ class Stepper:
             self._frac = np.zeros((len(self.pushes), ticks))
             self._arr = None
         for j, q in enumerate(self.pushes):
-            self._frac[j] = (np.maximum(np.minimum(ts + T, q.t + q.duration_s)
-                                        - np.maximum(ts, q.t), 0.0) / ((ts + T) - ts))  # fmt: skip
+            self._frac[j] = _push_fraction(q, ts, T)
 
     def _arrays(self, ticks: int, vxref: Any, xiref: Any) -> _Arrays:
         """The call's arrays: built again only when a buffer changed."""

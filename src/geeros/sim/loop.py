@@ -294,6 +294,7 @@ class _Builder:
         from geeros.model.numeric import GeerosModel
         from geeros.params import ParameterSet
         from geeros.sim.engine import _timing
+        from geeros.sim.sensors import check_gravity
 
         c = config
         nsub, _ = _timing(c)
@@ -353,14 +354,7 @@ class _Builder:
             self.Jx[:, j] = (model.imu(e, z8, h_imu) - model.imu(-e, z8, h_imu)) / (2 * eps)
             self.Jdx[:, j] = (model.imu(z8, e, h_imu) - model.imu(z8, -e, h_imu)) / (2 * eps)
         self.g = params.g
-        if self.sensors.accel_contamination and self.g <= 0.0:
-            raise GeerosInputError(
-                _t(
-                    "parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
-                    "undefined without gravity; use g > 0, or sensors without accelerometer "
-                    "contamination (accel_contamination = false, or ideal)"
-                )
-            )  # fmt: skip
+        check_gravity(self.sensors.accel_contamination, self.g)
         self.alpha = 1.0 - math.exp(-2.0 * math.pi * sc.lowpass_hz * self.T)
         pc = c.program_constants
         cpr = sc.counts_per_rev / (2.0 * math.pi)

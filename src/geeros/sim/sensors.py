@@ -374,6 +374,24 @@ class NoiseSource:
         return self._block[:, self._k - 1, 2]
 
 
+def check_gravity(accel_contamination: bool, g: Any) -> None:
+    """Refuse ``g <= 0`` (any robot) when the accelerometer reads the body's acceleration.
+
+    Raises
+    ------
+    GeerosInputError
+        The accelerometer reads in units of g: undefined without gravity.
+    """
+    if accel_contamination and np.any(np.asarray(g) <= 0.0):
+        raise GeerosInputError(
+            _t(
+                "parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
+                "undefined without gravity; use g > 0, or sensors without accelerometer "
+                "contamination (accel_contamination = false, or ideal)"
+            )
+        )  # fmt: skip
+
+
 class Sensors:
     """Encoders and IMU for a batch; holds the encoder history and the filters' states.
 
@@ -473,14 +491,7 @@ class Sensors:
         p2 = np.broadcast_to(np.asarray(p, float).reshape(-1, len(PARAMETER_NAMES)),
                              (self.n, len(PARAMETER_NAMES)))  # fmt: skip
         self.R, self.W, self.g = p2[:, _I_R].copy(), p2[:, _I_W].copy(), p2[:, _G_INDEX].copy()
-        if self.config.accel_contamination and np.any(self.g <= 0.0):
-            raise GeerosInputError(
-                _t(
-                    "parameter g = 0: the accelerometer reads in units of g (thetames = -f / g), "
-                    "undefined without gravity; use g > 0, or sensors without accelerometer "
-                    "contamination (accel_contamination = false, or ideal)"
-                )
-            )  # fmt: skip
+        check_gravity(self.config.accel_contamination, self.g)
         h = self.config.h_imu
         self.h_imu = p2[:, _I_A].copy() if h is None else np.full(self.n, float(h))
 

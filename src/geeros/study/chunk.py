@@ -273,20 +273,20 @@ def chunk_batches(spec: StudySpec, base: Any, robots: np.ndarray,
             "n": int(idx.size), "record": Record(signals=()), "params": params, "x0": x0,
             "robot_ids": np.asarray(robots, np.int64)[idx],
         }  # fmt: skip
-        # Keys as apply_inputs makes them: the base's, then each varied one.
-        mult = dict(template.multipliers)
-        mult.update({n.split(".", 1)[1]: 1.0 for n in names
-                     if n.startswith("program.") and n.split(".", 1)[1] not in mult})  # fmt: skip
+
+        def table(group: str, base: Mapping[str, float]) -> dict[str, np.ndarray]:
+            # Keys as apply_inputs makes them: the base's, then each varied one (whose
+            # column always exists: the base value is only for the others).
+            keys = list(base) + [n.split(".", 1)[1] for n in names if n.startswith(group + ".")
+                                 and n.split(".", 1)[1] not in base]  # fmt: skip
+            return {k: column(f"{group}.{k}", base.get(k, math.nan)) for k in keys}
+
+        mult = table("program", template.multipliers)
         if mult:
-            changes["multipliers"] = {k: column(f"program.{k}", v) for k, v in mult.items()}
-        gains = dict(template.controller_options.get("gains", {}))
-        gains.update({n.split(".", 1)[1]: 0.0 for n in names
-                      if n.startswith("gains.") and n.split(".", 1)[1] not in gains})  # fmt: skip
+            changes["multipliers"] = mult
+        gains = table("gains", template.controller_options.get("gains", {}))
         if gains:
-            changes["controller_options"] = {
-                **template.controller_options,
-                "gains": {k: column(f"gains.{k}", v) for k, v in gains.items()},
-            }
+            changes["controller_options"] = {**template.controller_options, "gains": gains}
         if template.pushes:
             changes["pushes"] = tuple(
                 Push(q.t, column("push.force_N", q.force_N) if j == 0

@@ -519,18 +519,10 @@ def rerun_config(out_dir: str | os.PathLike[str], robot: int) -> tuple[Any, Any]
     import pyarrow.parquet as pq
 
     from geeros.study.chunk import base_config, robot_config
-    from geeros.study.spec import spec_from_texts
+    from geeros.study.spec import read_study_dir
 
     d = Path(out_dir)
-    try:
-        text = (d / "study.toml").read_text(encoding="utf-8")
-        base_text = (d / "base.toml").read_text(encoding="utf-8")
-        manifest = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise StudyError(
-            _t("--from-study {d!r}: not a study directory ({exc})", d=str(d), exc=exc)
-        ) from None
-    spec = spec_from_texts(text, base_text, source=str(d / "study.toml"))
+    spec, manifest = read_study_dir(d, f"--from-study {str(d)!r}")
     if isinstance(robot, bool) or not isinstance(robot, int) or robot < 0:
         raise StudyError(_t("--robot {robot!r} must be a non-negative integer", robot=robot))
     part = next((p for p in manifest.get("parts", []) if p["start"] <= robot < p["stop"]), None)

@@ -19,7 +19,6 @@ For instance, robots 0 and 3's tilt, one column per robot::
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -150,17 +149,9 @@ def load_signals(out_dir: str | os.PathLike[str], robots: Sequence[int] | None =
 
 
 def _study_record(d: Path) -> tuple[RecordSpec, dict[str, Any]]:
-    from geeros.study.spec import spec_from_texts
+    from geeros.study.spec import read_study_dir
 
-    try:
-        text = (d / "study.toml").read_text(encoding="utf-8")
-        base_text = (d / "base.toml").read_text(encoding="utf-8")
-        manifest = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise StudyError(
-            _t("{d!r}: not a study directory ({exc})", d=str(d), exc=exc)
-        ) from None  # fmt: skip
-    spec = spec_from_texts(text, base_text, source=str(d / "study.toml"))
+    spec, manifest = read_study_dir(d, repr(str(d)))
     if spec.record is None:
         raise StudyError(_t("{d!r}: the study recorded no signal (add a [record] table)",
                             d=str(d)))  # fmt: skip

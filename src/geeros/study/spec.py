@@ -265,6 +265,28 @@ def spec_from_texts(text: str, base_text: str, source: str = "<study>") -> Study
     return _StudyValidator(text, source, Path.cwd(), base_text=base_text).study(data)
 
 
+def read_study_dir(d: Path, where: str) -> tuple[StudySpec, dict[str, Any]]:
+    """A study directory's study (from its own ``study.toml`` and ``base.toml``) and its
+    ``manifest.json``; ``where`` names it in the error (e.g. the option that gave it).
+
+    Raises
+    ------
+    StudyError
+        If one of the three files is missing or unreadable.
+    """
+    import json
+
+    try:
+        text = (d / "study.toml").read_text(encoding="utf-8")
+        base_text = (d / "base.toml").read_text(encoding="utf-8")
+        manifest = json.loads((d / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise StudyError(
+            _t("{where}: not a study directory ({exc})", where=where, exc=exc)
+        ) from None  # fmt: skip
+    return spec_from_texts(text, base_text, source=str(d / "study.toml")), manifest
+
+
 class _StudyValidator(_Validator):
     """The scenario validator's checks (key paths, lines), applied to a study file."""
 
