@@ -1,12 +1,15 @@
 """One chunk of a study: robots' configurations in, one row of metrics per robot out.
 
-:func:`run_configs` is the only place a study touches the engine: it takes one-robot
-:class:`~geeros.sim.engine.SimConfig` objects (each with its own ``robot_ids``, so its noise
-stream is its own) and returns their metric rows. A future engine only has to serve this
-function. Today it groups the configurations that differ only in per-robot quantities
-(parameters, initial state, gain multipliers and gains, push forces, payload masses) into
-one batch of :func:`geeros.sim.engine.simulate` (the compiled loop), which gives each robot
-the same result as a run on its own (``tests/test_study.py`` checks it bit for bit).
+:func:`_run_batch` is the only place a study touches the engine: one batch of
+:func:`geeros.sim.engine.simulate` (the compiled loop), which gives each robot the same
+result as a run on its own (``tests/test_study.py`` checks it bit for bit). A chunk's
+batches come from :func:`chunk_batches`, built from the input columns: robots whose
+structural inputs are equal share one, differing in per-robot quantities (parameters,
+initial state, gain multipliers and gains, the first push's force, the first payload's
+mass), each with its own ``robot_ids`` (its noise stream). They equal what
+:func:`run_configs` makes of one-robot :class:`~geeros.sim.engine.SimConfig` objects
+(:func:`robot_config`, merged), the definition, and the fallback used to find the robot
+when the engine refuses a batch.
 Signals: none unless the study asks (``[record]``, :class:`~geeros.study.spec.RecordSpec`):
 the batch's :class:`~geeros.sim.result.Record` then keeps the chosen signals of the chosen
 robots only, every ``every``-th tick; the others' metrics are streamed by the engine as it
