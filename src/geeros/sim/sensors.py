@@ -377,6 +377,13 @@ class NoiseSource:
 def check_gravity(accel_contamination: bool, g: Any) -> None:
     """Refuse ``g <= 0`` (any robot) when the accelerometer reads the body's acceleration.
 
+    Parameters
+    ----------
+    accel_contamination : bool
+        Whether the accelerometer reads the body's acceleration (in units of g).
+    g : float or array_like
+        Gravity of each robot, m/s^2.
+
     Raises
     ------
     GeerosInputError
